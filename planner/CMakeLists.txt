@@ -1,0 +1,7 @@
+# The engine: Eigen and the standard library only (no Qt, no FCL).
+file(GLOB CUBEPLAN_PLANNER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(cubeplan_planner STATIC ${CUBEPLAN_PLANNER_SOURCES})
+add_library(cubeplan::planner ALIAS cubeplan_planner)
+target_include_directories(cubeplan_planner PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(cubeplan_planner PUBLIC Eigen3::Eigen Threads::Threads
+                      PRIVATE cubeplan_warnings)

@@ -1,0 +1,31 @@
+#pragma once
+
+#include <Eigen/Core>
+
+namespace cubeplan::planner {
+
+/// What the planner needs to know about obstacles. `scene/` implements it with FCL.
+///
+/// Contract: implementations are immutable after construction and every method is
+/// safe to call concurrently from several threads (the optimizer evaluates samples
+/// in parallel).
+class CollisionQuery {
+ public:
+  virtual ~CollisionQuery() = default;
+
+  /// Signed clearance, m, between the vehicle at pose (R, x) (R body→frame) and the
+  /// nearest obstacle: the separation distance when apart, minus the penetration depth
+  /// (or a negative number) when they intersect. +infinity when there are no obstacles.
+  virtual double clearance(const Eigen::Matrix3d& R, const Eigen::Vector3d& x) const = 0;
+
+  /// True when the vehicle grown by `margin` (m, ≥ 0) on every side at pose (R, x)
+  /// touches an obstacle. Much cheaper than clearance(): a boolean overlap test.
+  virtual bool intersects(const Eigen::Matrix3d& R, const Eigen::Vector3d& x,
+                          double margin) const = 0;
+
+  /// Radius of a sphere about the body origin that contains the vehicle, m. Bounds the
+  /// speed of any vehicle point by ‖ẋ‖ + ‖ω‖·boundingRadius().
+  virtual double boundingRadius() const = 0;
+};
+
+}  // namespace cubeplan::planner
