@@ -1,1 +1,3 @@
-
+add_executable(cubeplan-cli cli_main.cpp)
+target_link_libraries(cubeplan-cli PRIVATE cubeplan::planner cubeplan_warnings)
+target_compile_definitions(cubeplan-cli PRIVATE CUBEPLAN_VERSION="${PROJECT_VERSION}")

@@ -1,5 +1,7 @@
 #include "planner/environment.hpp"
 
+#include <Eigen/Geometry>
+
 #include <string>
 
 #include "planner/errors.hpp"
@@ -62,7 +64,8 @@ Eigen::Vector3d Environment::forceDerivative(const Eigen::Vector3d& xk, const Ei
   return Eigen::Vector3d::Zero();  // constant or zero
 }
 
-Eigen::Vector3d Environment::torque(const Eigen::Matrix3d& R, const Eigen::Vector3d& inertia) const {
+Eigen::Vector3d Environment::torque(const Eigen::Matrix3d& R,
+                                    const Eigen::Vector3d& inertia) const {
   if (model != Model::Hcw) {
     return Eigen::Vector3d::Zero();
   }

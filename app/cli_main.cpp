@@ -1,0 +1,205 @@
+// cubeplan-cli: the headless face of the engine.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "planner/errors.hpp"
+#include "planner/inversion.hpp"
+#include "planner/metrics.hpp"
+#include "planner/so3.hpp"
+#include "planner/verification.hpp"
+
+namespace cp = cubeplan::planner;
+
+namespace {
+
+// Exit codes (documented in --help and the README).
+constexpr int kExitOk = 0;
+constexpr int kExitUsage = 2;
+constexpr int kExitInvalidInput = 3;
+constexpr int kExitCheckFailed = 4;
+
+const char* kUsage = R"(usage: cubeplan-cli <command> [options]
+
+Commands:
+  verify    Generate the built-in example trajectory for each thruster system,
+            compute its controls by inversion, execute them open loop with the
+            equations of motion and report the metrics and the tracking error.
+            Options:
+              --system NAME   acs+z, acs-x, t10 or all (default all)
+              --horizon T     horizon in seconds (default 300)
+              --waypoints M   number of waypoints, 0..8 (default 4)
+              --step H        RK4 step of the open-loop check, s (default 0.02)
+
+Options:
+  --help      show this help
+  --version   show the version
+
+Exit codes: 0 success; 2 bad command line; 3 invalid input; 4 a plan failed its
+open-loop check (error above 1 mm or 0.1 deg) or violates a bound.
+)";
+
+struct VerifyOptions {
+  std::string system = "all";
+  double horizon = 300.0;
+  int waypoints = 4;
+  double step = 0.02;
+};
+
+double parseNumber(const char* text, const char* option) {
+  char* end = nullptr;
+  const double v = std::strtod(text, &end);
+  if (end == text || *end != '\0') {
+    throw cp::InvalidInput(option, std::string("expected a number, got '") + text + "'");
+  }
+  return v;
+}
+
+// The built-in example: a 1 m reconfiguration in the HCW frame, at rest at both ends,
+// through waypoints that arc 0.2 m around the straight line (where the larger
+// spacecraft sits in the planner's scenario) with a quarter turn about z on the way.
+// The desired attitude keeps the thrust axis up (frame +z) while it turns a quarter turn
+// about z: `base` maps the layout's thrust axis (body z for ACS+Z and T10, body x for
+// ACS±X) onto frame z.
+void exampleWaypoints(int m, const cp::BoundaryConditions& bc, const Eigen::Matrix3d& base,
+                      Eigen::Matrix3Xd& positions, std::vector<Eigen::Matrix3d>& attitudes) {
+  positions.resize(3, m);
+  attitudes.resize(m);
+  for (int i = 0; i < m; ++i) {
+    const double f = (i + 1.0) / (m + 1.0);
+    const double along = f * f * (3.0 - 2.0 * f);  // smooth start and stop
+    positions.col(i) = (1.0 - along) * bc.start.x + along * bc.goalPosition +
+                       Eigen::Vector3d(0.0, 0.0, 0.5 * std::sin(std::numbers::pi * f));
+    attitudes[i] = cp::so3::exp(Eigen::Vector3d(0.0, 0.0, f * std::numbers::pi / 2)) * base;
+  }
+}
+
+int verify(const VerifyOptions& o) {
+  std::vector<cp::ThrusterLayout> layouts;
+  if (o.system == "all" || o.system == "acs+z")
+    layouts.push_back(cp::ThrusterLayout::acsPlusZ());
+  if (o.system == "all" || o.system == "acs-x") {
+    layouts.push_back(cp::ThrusterLayout::acsPlusMinusX());
+  }
+  if (o.system == "all" || o.system == "t10")
+    layouts.push_back(cp::ThrusterLayout::t10());
+  if (layouts.empty()) {
+    throw cp::InvalidInput("--system",
+                           "unknown system '" + o.system + "' (expected acs+z, acs-x, t10 or all)");
+  }
+  if (o.waypoints > 8) {
+    throw cp::InvalidInput("--waypoints", "at most 8 for the built-in example");
+  }
+  cp::GeneratorOptions opt;
+  opt.horizon = o.horizon;
+  opt.waypoints = o.waypoints;
+
+  std::printf("CubePlan %s — trajectory generation and open-loop check\n", CUBEPLAN_VERSION);
+  std::printf(
+      "example: 1 m reconfiguration at rest, HCW (w_c = %.8f rad/s), T = %g s, m = %d, "
+      "controls every %g s, RK4 step %g s\n",
+      cp::Environment{}.orbitRate, o.horizon, o.waypoints, opt.controlStep, o.step);
+  std::printf(
+      "(the paper's reconfiguration also avoids obstacles; its ACS+Z plan needs "
+      "dV = 0.089 m/s, dH = 0.035 N m s)\n\n");
+  std::printf("%-7s %-14s %4s %9s %10s %9s %9s %10s %9s %7s %10s %10s\n", "system", "inversion",
+              "rank", "dV[m/s]", "dH[N m s]", "fuel[N s]", "thrust[N]", "torque[N m]", "rate[r/s]",
+              "bounds", "pos.err[m]", "att.err[deg]");
+  bool allOk = true;
+  for (const cp::ThrusterLayout& layout : layouts) {
+    const Eigen::Vector3d axis = layout.mode() == cp::ActuationMode::SingleAxis
+                                     ? layout.thrustAxis()
+                                     : Eigen::Vector3d::UnitZ();
+    const Eigen::Matrix3d base =
+        Eigen::Quaterniond::FromTwoVectors(axis, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    cp::BoundaryConditions bc;
+    bc.start.R = base;
+    bc.goalPosition = Eigen::Vector3d(1.0, 0.0, 0.0);
+    bc.goalAttitude = cp::so3::exp(Eigen::Vector3d(0.0, 0.0, std::numbers::pi / 2)) * base;
+    Eigen::Matrix3Xd positions;
+    std::vector<Eigen::Matrix3d> attitudes;
+    exampleWaypoints(o.waypoints, bc, base, positions, attitudes);
+    const cp::TrajectoryGenerator gen(cp::Vehicle{}, cp::Environment::hcw(), layout, bc, opt);
+    cp::Motion motion;
+    cp::SampledTrajectory traj;
+    const auto t0 = std::chrono::steady_clock::now();
+    gen.generate(positions, attitudes, motion, traj);
+    const double genSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const cp::Metrics m = cp::computeMetrics(gen, traj);
+    const cp::OpenLoopCheck check = cp::checkOpenLoop(gen, motion, o.step);
+    const double attDeg = check.maxAttitudeError * 180.0 / std::numbers::pi;
+    const bool ok = check.maxPositionError < 1e-3 && attDeg < 0.1 && m.withinBounds();
+    allOk = allOk && ok;
+    std::printf("%-7s %-14s %4d %9.5f %10.6f %9.5f %9.5f %10.2e %9.5f %7s %10.2e %10.2e\n",
+                layout.name().c_str(), gen.flat() ? "flatness" : "full inversion", layout.rank(),
+                m.deltaV, m.angularMomentumChange, m.fuel, m.peakThrust, m.peakTorque, m.peakRate,
+                m.withinBounds() ? "ok" : "VIOLATED", check.maxPositionError, attDeg);
+    std::printf(
+        "        generated %d control samples in %.3f ms; final state %.2e m from the "
+        "goal, %.2e m/s\n",
+        gen.sampleCount(), genSeconds * 1e3, (check.final.x - bc.goalPosition).norm(),
+        check.final.v.norm());
+  }
+  std::printf("\n%s\n", allOk ? "all plans executed open loop follow the plan (< 1 mm, < 0.1 deg)"
+                              : "CHECK FAILED: see the rows above");
+  return allOk ? kExitOk : kExitCheckFailed;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty()) {
+    std::fputs(kUsage, stderr);
+    return kExitUsage;
+  }
+  if (args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::fputs(kUsage, stdout);
+    return kExitOk;
+  }
+  if (args[0] == "--version") {
+    std::printf("cubeplan-cli %s\n", CUBEPLAN_VERSION);
+    return kExitOk;
+  }
+  try {
+    if (args[0] == "verify") {
+      VerifyOptions o;
+      for (std::size_t i = 1; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        auto value = [&]() -> const char* {
+          if (i + 1 >= args.size()) {
+            throw cp::InvalidInput(a, "needs a value");
+          }
+          return args[++i].c_str();
+        };
+        if (a == "--system") {
+          o.system = value();
+        } else if (a == "--horizon") {
+          o.horizon = parseNumber(value(), "--horizon");
+        } else if (a == "--waypoints") {
+          const double w = parseNumber(value(), "--waypoints");
+          if (w != std::floor(w))
+            throw cp::InvalidInput("--waypoints", "must be an integer");
+          o.waypoints = static_cast<int>(w);
+        } else if (a == "--step") {
+          o.step = parseNumber(value(), "--step");
+        } else {
+          std::fprintf(stderr, "cubeplan-cli verify: unknown option '%s'\n", a.c_str());
+          return kExitUsage;
+        }
+      }
+      return verify(o);
+    }
+    std::fprintf(stderr, "cubeplan-cli: unknown command '%s' (see --help)\n", args[0].c_str());
+    return kExitUsage;
+  } catch (const cp::InvalidInput& e) {
+    std::fprintf(stderr, "cubeplan-cli: invalid input: %s\n", e.what());
+    return kExitInvalidInput;
+  }
+}

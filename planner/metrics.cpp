@@ -1,0 +1,140 @@
+#include "planner/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "planner/errors.hpp"
+
+namespace cubeplan::planner {
+
+Metrics computeMetrics(const TrajectoryGenerator& generator, const SampledTrajectory& traj) {
+  Metrics out;
+  const ThrusterLayout& layout = generator.layout();
+  const auto& thrusters = layout.thrusters();
+  const int nThr = static_cast<int>(thrusters.size());
+  const double mass = generator.vehicle().mass;
+  const double maxRate = layout.maxRate();
+  const double maxTorque = layout.acs() ? layout.acs()->maxTorque : 0.0;
+  const double tol = 1e-9;
+  const auto n = static_cast<int>(traj.points.size());
+  if (n == 0) {
+    return out;
+  }
+  out.duration = traj.points.back().t - traj.points.front().t;
+  for (int k = 0; k < n; ++k) {
+    const TrajectoryPoint& p = traj.points[k];
+    const double thrustSum = traj.commands.col(k).head(nThr).sum();
+    if (k > 0) {
+      const TrajectoryPoint& q = traj.points[k - 1];
+      const double dt = p.t - q.t;
+      out.deltaV += 0.5 * dt * (p.wrench.force.norm() + q.wrench.force.norm()) / mass;
+      out.angularMomentumChange += 0.5 * dt * (p.wrench.torque.norm() + q.wrench.torque.norm());
+      out.fuel += 0.5 * dt * (thrustSum + traj.commands.col(k - 1).head(nThr).sum());
+    }
+    out.peakTorque = std::max(out.peakTorque, p.wrench.torque.cwiseAbs().maxCoeff());
+    out.peakRate = std::max(out.peakRate, p.state.w.norm());
+    out.peakSpeed = std::max(out.peakSpeed, p.state.v.norm());
+    bool thrustBad = false;
+    for (int i = 0; i < nThr; ++i) {
+      const double u = traj.commands(i, k);
+      out.peakThrust = std::max(out.peakThrust, u);
+      if (u > thrusters[i].maxThrust * (1.0 + tol) ||
+          (u > tol * thrusters[i].maxThrust && u < thrusters[i].minThrust * (1.0 - tol))) {
+        thrustBad = true;
+      }
+    }
+    out.thrustViolations += thrustBad ? 1 : 0;
+    if (layout.acs() &&
+        traj.commands.col(k).tail(3).cwiseAbs().maxCoeff() > maxTorque * (1.0 + tol)) {
+      ++out.torqueViolations;
+    }
+    if (p.state.w.norm() > maxRate * (1.0 + tol)) {
+      ++out.rateViolations;
+    }
+    out.allocationFailures += traj.allocationOk[k] ? 0 : 1;
+    out.singularSamples += p.singular ? 1 : 0;
+  }
+  return out;
+}
+
+RescaleResult smallestFeasibleHorizon(const Vehicle& vehicle, const Environment& environment,
+                                      const ThrusterLayout& layout,
+                                      const BoundaryConditions& boundary, GeneratorOptions options,
+                                      const Eigen::Ref<const Eigen::Matrix3Xd>& positions,
+                                      const std::vector<Eigen::Matrix3d>& attitudes,
+                                      double minHorizon, double maxHorizon, double tolerance) {
+  requirePositive(minHorizon, "rescale.min_horizon");
+  requirePositive(maxHorizon, "rescale.max_horizon");
+  requirePositive(tolerance, "rescale.tolerance");
+  if (maxHorizon < minHorizon) {
+    throw InvalidInput("rescale.max_horizon", "must not be below min_horizon");
+  }
+  RescaleResult result;
+  Motion motion;
+  SampledTrajectory traj;
+  auto evaluate = [&](double T, Metrics& m) {
+    GeneratorOptions o = options;
+    o.horizon = T;
+    o.controlStep = std::min(options.controlStep, T);
+    const TrajectoryGenerator gen(vehicle, environment, layout, boundary, o);
+    gen.generate(positions, attitudes, motion, traj);
+    m = computeMetrics(gen, traj);
+    ++result.evaluations;
+    return m.withinBounds();
+  };
+  double T = std::clamp(options.horizon, minHorizon, maxHorizon);
+  Metrics m;
+  double feasibleT = 0.0, infeasibleT = 0.0;
+  Metrics feasibleMetrics;
+  if (evaluate(T, m)) {
+    feasibleT = T;
+    feasibleMetrics = m;
+    while (feasibleT > minHorizon) {
+      const double next = std::max(feasibleT / 1.5, minHorizon);
+      if (!evaluate(next, m)) {
+        infeasibleT = next;
+        break;
+      }
+      feasibleT = next;
+      feasibleMetrics = m;
+    }
+    if (infeasibleT == 0.0) {  // feasible down to the lower limit
+      result.horizon = feasibleT;
+      result.feasible = true;
+      result.metrics = feasibleMetrics;
+      return result;
+    }
+  } else {
+    infeasibleT = T;
+    while (infeasibleT < maxHorizon) {
+      const double next = std::min(infeasibleT * 1.5, maxHorizon);
+      if (evaluate(next, m)) {
+        feasibleT = next;
+        feasibleMetrics = m;
+        break;
+      }
+      infeasibleT = next;
+    }
+    if (feasibleT == 0.0) {
+      result.horizon = maxHorizon;
+      result.feasible = false;
+      result.metrics = m;
+      return result;
+    }
+  }
+  while (feasibleT - infeasibleT > tolerance * feasibleT) {
+    const double mid = 0.5 * (feasibleT + infeasibleT);
+    if (evaluate(mid, m)) {
+      feasibleT = mid;
+      feasibleMetrics = m;
+    } else {
+      infeasibleT = mid;
+    }
+  }
+  result.horizon = feasibleT;
+  result.feasible = true;
+  result.metrics = feasibleMetrics;
+  return result;
+}
+
+}  // namespace cubeplan::planner
