@@ -11,8 +11,8 @@ struct Environment {
   enum class Model { None, Hcw, Gravity };
 
   Model model = Model::Hcw;
-  double orbitRate = 0.00107154;                ///< ω_c, rad/s (650 km circular orbit)
-  Eigen::Vector3d gravity{0.0, 0.0, -1e-4};     ///< m/s², frame axes (Gravity model only)
+  double orbitRate = 0.00107154;             ///< ω_c, rad/s (650 km circular orbit)
+  Eigen::Vector3d gravity{0.0, 0.0, -1e-4};  ///< m/s², frame axes (Gravity model only)
 
   static Environment hcw(double orbitRate = 0.00107154);
   static Environment constantGravity(const Eigen::Vector3d& g);

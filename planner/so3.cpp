@@ -41,7 +41,9 @@ Matrix3d hat(const Vector3d& w) {
   return W;
 }
 
-Vector3d vee(const Matrix3d& W) { return {W(2, 1), W(0, 2), W(1, 0)}; }
+Vector3d vee(const Matrix3d& W) {
+  return {W(2, 1), W(0, 2), W(1, 0)};
+}
 
 Matrix3d exp(const Vector3d& r) {
   const Coefficients k = coefficients(r.norm());
@@ -119,8 +121,8 @@ BodyRate bodyRate(const Vector3d& r, const Vector3d& rDot, const Vector3d& rDdot
   const double rv = r.dot(rDot);
   BodyRate out;
   out.omega = rDot - k.b * rxv + k.c * r.cross(rxv);
-  out.omegaDot = rDdot - k.b * rxa + k.c * r.cross(rxa) - dB * rv * rxv +
-                 dC * rv * r.cross(rxv) + k.c * rDot.cross(rxv);
+  out.omegaDot = rDdot - k.b * rxa + k.c * r.cross(rxa) - dB * rv * rxv + dC * rv * r.cross(rxv) +
+                 k.c * rDot.cross(rxv);
   return out;
 }
 

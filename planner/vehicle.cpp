@@ -18,9 +18,8 @@ void Vehicle::validate(const char* prefix) const {
     const double a = inertia[(i + 1) % 3];
     const double b = inertia[(i + 2) % 3];
     if (inertia[i] > (a + b) * (1.0 + 1e-12)) {
-      throw InvalidInput(p + ".inertia",
-                         "principal moments violate the triangle inequality (J" +
-                             std::string(1, "xyz"[i]) + " > sum of the other two)");
+      throw InvalidInput(p + ".inertia", "principal moments violate the triangle inequality (J" +
+                                             std::string(1, "xyz"[i]) + " > sum of the other two)");
     }
   }
 }

@@ -73,8 +73,9 @@ TEST(So3, DexpIsTheDerivativeOfExp) {
   // d/dε exp(r + ε δ) exp(r)⁻¹ at ε = 0 equals hat(dexp(r) δ)  (15).
   std::mt19937_64 rng(11);
   for (const Vector3d& r : testVectors()) {
-    if (r.norm() > std::numbers::pi - 1e-3) continue;  // the chart is fine there but keep
-                                                      // the finite difference well inside
+    if (r.norm() > std::numbers::pi - 1e-3)
+      continue;  // the chart is fine there but keep
+                 // the finite difference well inside
     const Vector3d delta = randomAxis(rng);
     const double eps = 1e-6;
     const Matrix3d dR = (so3::exp(r + eps * delta) - so3::exp(r - eps * delta)) / (2 * eps);
