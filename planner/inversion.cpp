@@ -289,9 +289,7 @@ void TrajectoryGenerator::sample(Motion& motion, SampledTrajectory& out) const {
     heldPtr = &held;
     out.singular = out.singular || p.singular;
     w << p.wrench.torque, p.wrench.force;
-    const ThrusterLayout::Allocation alloc = layout_.allocate(w);
-    out.commands.col(k) = alloc.u;
-    out.allocationOk[k] = alloc.feasible ? 1 : 0;
+    out.allocationOk[k] = layout_.allocateInto(w, out.commands.col(k)) ? 1 : 0;
   }
 }
 

@@ -200,6 +200,11 @@ void ThrusterLayout::analyse() {
   }
   if (singleAxis) {
     mode_ = ActuationMode::SingleAxis;
+    int plus = 0, minus = 0;
+    for (const Thruster& t : thrusters_) {
+      (t.direction.dot(axis_) > 0.0 ? plus : minus) += 1;
+    }
+    decoupled_ = plus <= 1 && minus <= 1;
   } else {
     axis_.setZero();
     bidirectional_ = false;
@@ -372,7 +377,7 @@ double ThrusterLayout::minAxialThrust(int sense) const {
   return smallest == kInf ? 0.0 : smallest;
 }
 
-void ThrusterLayout::keepOneSense(Eigen::VectorXd& u) const {
+void ThrusterLayout::keepOneSense(Eigen::Ref<Eigen::VectorXd> u) const {
   double plus = 0.0;
   double minus = 0.0;
   for (std::size_t i = 0; i < thrusters_.size(); ++i) {
@@ -391,50 +396,73 @@ void ThrusterLayout::keepOneSense(Eigen::VectorXd& u) const {
 }
 
 ThrusterLayout::Allocation ThrusterLayout::allocate(const WrenchVector& wrench) const {
+  Allocation out;
+  out.u.resize(B_.cols());
+  out.feasible = allocateInto(wrench, out.u, &out.residual);
+  return out;
+}
+
+bool ThrusterLayout::allocateInto(const WrenchVector& wrench, Eigen::Ref<Eigen::VectorXd> u,
+                                  double* residualOut) const {
   if (!wrench.allFinite()) {
     throw InvalidInput("wrench", "must be finite");
+  }
+  if (u.size() != B_.cols()) {
+    throw InvalidInput("u", "must have one entry per actuator");
   }
   const double tolerance = kAllocationTolerance * (1.0 + wrench.norm());
   const auto nT = static_cast<Eigen::Index>(thrusters_.size());
   const Eigen::Index n = B_.cols();
-  Allocation out;
-  out.u.noalias() = pinv_ * wrench;
+  u.noalias() = pinv_ * wrench;
   if (hasN0_) {
     double c = 0.0;
     for (Eigen::Index i = 0; i < nT; ++i) {
-      c = std::max(c, -out.u[i] / n0_[i]);
+      c = std::max(c, -u[i] / n0_[i]);
     }
     if (c > 0.0) {
-      out.u += c * n0_;
+      u += c * n0_;
       for (Eigen::Index i = 0; i < nT; ++i) {
-        out.u[i] = std::max(out.u[i], 0.0);  // the binding entry, up to rounding
+        u[i] = std::max(u[i], 0.0);  // the binding entry, up to rounding
       }
     }
   }
   bool inBounds = true;
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (!(out.u[i] >= lower_[i] && out.u[i] <= upper_[i])) {
+    if (!(u[i] >= lower_[i] && u[i] <= upper_[i])) {
       inBounds = false;
       break;
     }
   }
-  if (inBounds) {
-    const double residual = (B_ * out.u - wrench).norm();
-    if (residual <= tolerance) {
-      out.residual = residual;
-      out.feasible = true;
-      return out;
+  const double fastResidual = (B_ * u - wrench).norm();
+  if (inBounds && fastResidual <= tolerance) {
+    if (residualOut != nullptr) {
+      *residualOut = fastResidual;
     }
+    return true;
+  }
+  if (decoupled_ && fastResidual <= tolerance) {
+    // Each channel is a single actuator: the only exact allocation is out of bounds.
+    // Report the closest allocation within the bounds and its residual.
+    for (Eigen::Index i = 0; i < n; ++i) {
+      u[i] = std::clamp(u[i], lower_[i], upper_[i]);
+    }
+    const double residual = (B_ * u - wrench).norm();
+    if (residualOut != nullptr) {
+      *residualOut = residual;
+    }
+    return residual <= tolerance;
   }
   const Eigen::MatrixXd Bd = B_;
   auto r = solveBoxLeastSquares(Bd, wrench, lower_, upper_);
-  out.u = std::move(r.x);
+  u = r.x;
   if (mode_ == ActuationMode::SingleAxis && bidirectional_) {
-    keepOneSense(out.u);
+    keepOneSense(u);
   }
-  out.residual = (B_ * out.u - wrench).norm();
-  out.feasible = out.residual <= tolerance;
-  return out;
+  const double residual = (B_ * u - wrench).norm();
+  if (residualOut != nullptr) {
+    *residualOut = residual;
+  }
+  return residual <= tolerance;
 }
 
 ThrusterLayout ThrusterLayout::acsPlusZ() {

@@ -158,6 +158,14 @@ class ThrusterLayout {
   /// is removed afterwards (it cancels), so only one sense fires at a time.
   Allocation allocate(const WrenchVector& wrench) const;
 
+  /// The same allocation written into `u` (actuatorCount() entries), without heap
+  /// allocation when the fast path succeeds; returns feasible and sets *residual when
+  /// given. For a SingleAxis layout with one thruster per sense the channels are
+  /// decoupled, so a fast-path result outside the bounds is already proof that no
+  /// allocation exists and the box solver is skipped.
+  bool allocateInto(const WrenchVector& wrench, Eigen::Ref<Eigen::VectorXd> u,
+                    double* residual = nullptr) const;
+
  private:
   std::string name_;
   std::vector<Thruster> thrusters_;
@@ -175,12 +183,13 @@ class ThrusterLayout {
   ActuationMode mode_ = ActuationMode::Underactuated;
   Eigen::Vector3d axis_ = Eigen::Vector3d::Zero();
   bool bidirectional_ = false;
+  bool decoupled_ = false;  // SingleAxis with at most one thruster per sense
   std::vector<std::string> limitations_;
 
   void analyse();
   void computeLimitations();
   void requireSingleAxis(const char* what) const;
-  void keepOneSense(Eigen::VectorXd& u) const;
+  void keepOneSense(Eigen::Ref<Eigen::VectorXd> u) const;
 };
 
 /// The body wrench [torque; force] = B u of actuator commands u (InvalidInput "u" when
