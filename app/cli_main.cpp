@@ -74,7 +74,7 @@ void exampleWaypoints(int m, const cp::BoundaryConditions& bc, const Eigen::Matr
     const double f = (i + 1.0) / (m + 1.0);
     const double along = f * f * (3.0 - 2.0 * f);  // smooth start and stop
     positions.col(i) = (1.0 - along) * bc.start.x + along * bc.goalPosition +
-                       Eigen::Vector3d(0.0, 0.0, 0.5 * std::sin(std::numbers::pi * f));
+                       Eigen::Vector3d(0.0, 0.0, 0.2 * std::sin(std::numbers::pi * f));
     attitudes[i] = cp::so3::exp(Eigen::Vector3d(0.0, 0.0, f * std::numbers::pi / 2)) * base;
   }
 }

@@ -202,33 +202,35 @@ TrajectoryPoint TrajectoryGenerator::invertFlat(const Vector3d* x, const Rotatio
   const Vector3d dD = Wd.cross(d);
   const Vector3d dDD = WdD.cross(d) + Wd.cross(dD);
 
-  // Q = I + V + V²/(1+c): the smallest rotation taking d onto a.
+  // Q: the smallest rotation taking d onto a, as the quaternion p/|p| with
+  // p = (w, v) = (1 + c, d × a), |p|² = 2w. Its frame angular velocity is
+  // Ω_Q = 2 vec(q̇ q*) = vec(ṗ p*)/w = v̇ − (ẇ/w) v + (v × v̇)/w, and Ω̇_Q follows by
+  // differentiating once more. Q x = x + v × x + v × (v × x)/w.
   const Vector3d v = d.cross(a);
   const Vector3d vD = dD.cross(a) + d.cross(aD);
   const Vector3d vDD = dDD.cross(a) + 2.0 * dD.cross(aD) + d.cross(aDD);
-  const double c = d.dot(a);
-  const double cD = dD.dot(a) + d.dot(aD);
-  const double cDD = dDD.dot(a) + 2.0 * dD.dot(aD) + d.dot(aDD);
-  if (1.0 + c < 1e-6) {
+  const double w = 1.0 + d.dot(a);
+  const double wD = dD.dot(a) + d.dot(aD);
+  const double wDD = dDD.dot(a) + 2.0 * dD.dot(aD) + d.dot(aDD);
+  if (w < 1e-6) {
     p.singular = true;
   }
-  const double g = 1.0 / std::max(1.0 + c, 1e-6);
-  const double gD = -cD * g * g;
-  const double gDD = -cDD * g * g + 2.0 * cD * cD * g * g * g;
-  const Matrix3d V = so3::hat(v), VD = so3::hat(vD), VDD = so3::hat(vDD);
-  const Matrix3d V2 = V * V;
-  const Matrix3d V2D = VD * V + V * VD;
-  const Matrix3d V2DD = VDD * V + 2.0 * VD * VD + V * VDD;
-  const Matrix3d Q = Matrix3d::Identity() + V + g * V2;
-  const Matrix3d QD = VD + g * V2D + gD * V2;
-  const Matrix3d QDD = VDD + g * V2DD + 2.0 * gD * V2D + gDD * V2;
-  const Vector3d WQ = so3::vee(QD * Q.transpose());
-  const Vector3d WQD = so3::vee(QDD * Q.transpose() + QD * QD.transpose());
-
-  const Matrix3d R = Q * Rd;
-  const Vector3d QWd = Q * Wd;
+  const double iw = 1.0 / std::max(w, 1e-6);
+  const Vector3d vxvD = v.cross(vD);
+  const Vector3d WQ = vD - (wD * iw) * v + iw * vxvD;
+  const Vector3d WQD = vDD - (wDD * iw - wD * wD * iw * iw) * v - (wD * iw) * vD +
+                       iw * v.cross(vDD) - (wD * iw * iw) * vxvD;
+  auto applyQ = [&](const Vector3d& x) -> Vector3d {
+    const Vector3d vx = v.cross(x);
+    return x + vx + iw * v.cross(vx);
+  };
+  Matrix3d R;
+  for (int j = 0; j < 3; ++j) {
+    R.col(j) = applyQ(Rd.col(j));
+  }
+  const Vector3d QWd = applyQ(Wd);
   const Vector3d W = WQ + QWd;
-  const Vector3d WD = WQD + WQ.cross(QWd) + Q * WdD;
+  const Vector3d WD = WQD + WQ.cross(QWd) + applyQ(WdD);
   p.state.R = R;
   p.state.x = x[0];
   p.state.v = x[1];

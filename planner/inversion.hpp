@@ -28,8 +28,9 @@
 ///   thrust direction reverses (‖α‖ through its minimum between two samples), which keeps
 ///   s·n, and so the attitude, continuous while the thrust changes sign. When ‖α‖ falls
 ///   below `coastThreshold` the thrust axis is held at its last value.
-///   ω and ω̇ are exact: Q, Q̇, Q̈ are differentiated analytically from α, α̇, α̈
-///   (which need x up to its 4th derivative) and R_d, ω_d, ω̇_d.
+///   ω and ω̇ are exact: Q's angular velocity and acceleration are differentiated
+///   analytically (in quaternion form) from α, α̇, α̈ (which need x up to its 4th
+///   derivative) and R_d, ω_d, ω̇_d.
 /// - FullyActuated (T10, generic layouts that positively span R⁶): the C² cubic position
 ///   curve and the attitude curve are followed exactly; the body wrench
 ///   [ω×Jω + Jω̇ − τ_ext ; Rᵀ(mẍ − f_ext)] (eq. 23 with the mass restored) is allocated
