@@ -1,0 +1,331 @@
+#include "scene/mesh.hpp"
+
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <algorithm>
+#include <array>
+#include <assimp/Importer.hpp>
+#include <atomic>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <initializer_list>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <thread>
+#include <unordered_map>
+
+#include "planner/errors.hpp"
+
+namespace cubeplan::scene {
+
+namespace {
+
+using Eigen::Vector3d;
+using Eigen::Vector3i;
+using planner::InvalidInput;
+
+std::string show(double v) {
+  std::ostringstream s;
+  s.precision(17);
+  s << v;
+  return s.str();
+}
+
+// Hash of a position by its bit pattern (−0 is normalised to +0 before hashing).
+struct PositionKey {
+  std::array<std::uint64_t, 3> bits;
+  bool operator==(const PositionKey&) const = default;
+};
+struct PositionKeyHash {
+  std::size_t operator()(const PositionKey& k) const noexcept {
+    std::uint64_t h = 0x9e3779b97f4a7c15ULL;
+    for (std::uint64_t b : k.bits) {
+      h ^= b + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+    }
+    return static_cast<std::size_t>(h);
+  }
+};
+PositionKey keyOf(const Vector3d& p) {
+  return {std::bit_cast<std::uint64_t>(p.x() + 0.0), std::bit_cast<std::uint64_t>(p.y() + 0.0),
+          std::bit_cast<std::uint64_t>(p.z() + 0.0)};
+}
+
+bool isDegenerate(const TriangleMesh& m, const Vector3i& t) {
+  if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
+    return true;
+  }
+  const Vector3d& a = m.vertices[static_cast<std::size_t>(t[0])];
+  const Vector3d& b = m.vertices[static_cast<std::size_t>(t[1])];
+  const Vector3d& c = m.vertices[static_cast<std::size_t>(t[2])];
+  const double longest2 =
+      std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+  return (b - a).cross(c - a).norm() <= 1e-12 * longest2;
+}
+
+void checkIndices(const TriangleMesh& mesh) {
+  const auto n = static_cast<long long>(mesh.vertices.size());
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const int idx = mesh.triangles[i][k];
+      if (idx < 0 || idx >= n) {
+        throw InvalidInput(
+            "mesh.triangles[" + std::to_string(i) + "]",
+            "vertex index " + std::to_string(idx) + " out of range [0, " + std::to_string(n) + ")");
+      }
+    }
+  }
+}
+
+// Little-endian encoders for the STL writer.
+void putU32(std::string& out, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) {
+    out.push_back(static_cast<char>((v >> (8 * i)) & 0xffU));
+  }
+}
+void putF32(std::string& out, double v) {
+  putU32(out, std::bit_cast<std::uint32_t>(static_cast<float>(v)));
+}
+
+std::string uniqueSuffix() {
+  static std::atomic<unsigned long long> counter{0};
+  std::random_device rd;
+  std::ostringstream s;
+  s << ".tmp-" << std::hex << rd() << '-'
+    << std::hash<std::thread::id>{}(std::this_thread::get_id()) << '-' << counter.fetch_add(1);
+  return s.str();
+}
+
+}  // namespace
+
+MeshTopology analyzeTopology(const TriangleMesh& mesh) {
+  checkIndices(mesh);
+  std::vector<std::uint64_t> edges;
+  edges.reserve(3 * mesh.triangles.size());
+  for (const Vector3i& t : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      auto a = static_cast<std::uint64_t>(t[k]);
+      auto b = static_cast<std::uint64_t>(t[(k + 1) % 3]);
+      if (a > b) {
+        std::swap(a, b);
+      }
+      edges.push_back((a << 32) | b);
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  MeshTopology topo;
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i;
+    while (j < edges.size() && edges[j] == edges[i]) {
+      ++j;
+    }
+    const std::size_t uses = j - i;
+    if (uses == 1) {
+      ++topo.boundaryEdges;
+    } else if (uses > 2) {
+      ++topo.nonManifoldEdges;
+    }
+    i = j;
+  }
+  return topo;
+}
+
+MeshImport importMesh(const std::string& path, double scale) {
+  if (!std::isfinite(scale) || !(scale > 0.0)) {
+    throw MeshError(path, "scale must be finite and positive, got " + show(scale));
+  }
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) {
+    throw MeshError(path, "file not found");
+  }
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw MeshError(path, "not a regular file");
+  }
+
+  Assimp::Importer importer;
+  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                         aiProcess_PreTransformVertices | aiProcess_ValidateDataStructure;
+  const aiScene* scene = importer.ReadFile(path, flags);
+  if (scene == nullptr) {
+    throw MeshError(path, std::string("cannot read mesh: ") + importer.GetErrorString());
+  }
+  if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0U) {
+    throw MeshError(path, "cannot read mesh: assimp reports an incomplete scene");
+  }
+
+  // Merge all meshes, welding bit-identical positions across them.
+  MeshImport out;
+  TriangleMesh& mesh = out.mesh;
+  std::unordered_map<PositionKey, int, PositionKeyHash> index;
+  long long ignoredPrimitives = 0;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* am = scene->mMeshes[m];
+    std::vector<int> remap(am->mNumVertices);
+    for (unsigned v = 0; v < am->mNumVertices; ++v) {
+      const aiVector3D& p = am->mVertices[v];
+      const Vector3d q =
+          Vector3d(static_cast<double>(p.x), static_cast<double>(p.y), static_cast<double>(p.z)) *
+          scale;
+      if (!q.allFinite()) {
+        std::ostringstream s;
+        s.precision(9);
+        s << "non-finite vertex coordinate (" << p.x << ", " << p.y << ", " << p.z << ")";
+        if (scale != 1.0) {
+          s << " after scaling by " << scale;
+        }
+        throw MeshError(path, s.str());
+      }
+      auto [it, inserted] = index.try_emplace(keyOf(q), static_cast<int>(mesh.vertices.size()));
+      if (inserted) {
+        mesh.vertices.push_back(q);
+      }
+      remap[v] = it->second;
+    }
+    for (unsigned f = 0; f < am->mNumFaces; ++f) {
+      const aiFace& face = am->mFaces[f];
+      if (face.mNumIndices != 3) {
+        ++ignoredPrimitives;
+        continue;
+      }
+      mesh.triangles.emplace_back(remap[face.mIndices[0]], remap[face.mIndices[1]],
+                                  remap[face.mIndices[2]]);
+    }
+  }
+  if (mesh.triangles.empty()) {
+    throw MeshError(path, "no triangles in file");
+  }
+
+  // Drop degenerate triangles, then unreferenced vertices.
+  const std::size_t before = mesh.triangles.size();
+  std::erase_if(mesh.triangles, [&](const Vector3i& t) { return isDegenerate(mesh, t); });
+  out.degenerateTrianglesRemoved = static_cast<int>(before - mesh.triangles.size());
+  if (mesh.triangles.empty()) {
+    throw MeshError(path, "all " + std::to_string(before) + " triangles are degenerate");
+  }
+  std::vector<int> newIndex(mesh.vertices.size(), -1);
+  std::vector<Vector3d> kept;
+  kept.reserve(mesh.vertices.size());
+  for (Vector3i& t : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      int& ni = newIndex[static_cast<std::size_t>(t[k])];
+      if (ni < 0) {
+        ni = static_cast<int>(kept.size());
+        kept.push_back(mesh.vertices[static_cast<std::size_t>(t[k])]);
+      }
+      t[k] = ni;
+    }
+  }
+  mesh.vertices = std::move(kept);
+
+  for (const Vector3d& v : mesh.vertices) {
+    out.bounds.extend(v);
+  }
+  const MeshTopology topo = analyzeTopology(mesh);
+  out.boundaryEdges = topo.boundaryEdges;
+  out.nonManifoldEdges = topo.nonManifoldEdges;
+
+  if (ignoredPrimitives > 0) {
+    out.warnings.push_back("ignored " + std::to_string(ignoredPrimitives) +
+                           " point/line primitives");
+  }
+  if (out.degenerateTrianglesRemoved > 0) {
+    out.warnings.push_back("removed " + std::to_string(out.degenerateTrianglesRemoved) +
+                           " degenerate (zero-area) triangles");
+  }
+  if (topo.boundaryEdges > 0) {
+    out.warnings.push_back("mesh is open (not watertight): " + std::to_string(topo.boundaryEdges) +
+                           " boundary edges");
+  }
+  if (topo.nonManifoldEdges > 0) {
+    out.warnings.push_back("mesh is not manifold: " + std::to_string(topo.nonManifoldEdges) +
+                           " edges shared by more than two triangles");
+  }
+  return out;
+}
+
+TriangleMesh makeBoxMesh(const Eigen::Vector3d& size) {
+  planner::requirePositive(size.x(), "size.x");
+  planner::requirePositive(size.y(), "size.y");
+  planner::requirePositive(size.z(), "size.z");
+  const Vector3d h = 0.5 * size;
+  TriangleMesh m;
+  // Vertex i has coordinate signs from its bits: bit 0 → x, bit 1 → y, bit 2 → z.
+  for (int i = 0; i < 8; ++i) {
+    m.vertices.emplace_back((i & 1) != 0 ? h.x() : -h.x(), (i & 2) != 0 ? h.y() : -h.y(),
+                            (i & 4) != 0 ? h.z() : -h.z());
+  }
+  m.triangles = {
+      {0, 2, 1}, {1, 2, 3},  // z = −h
+      {4, 5, 6}, {5, 7, 6},  // z = +h
+      {0, 1, 4}, {1, 5, 4},  // y = −h
+      {2, 6, 3}, {3, 6, 7},  // y = +h
+      {0, 4, 2}, {2, 4, 6},  // x = −h
+      {1, 3, 5}, {3, 7, 5},  // x = +h
+  };
+  return m;
+}
+
+void writeBinaryStl(const TriangleMesh& mesh, const std::string& path) {
+  checkIndices(mesh);
+  if (mesh.triangles.size() > std::numeric_limits<std::uint32_t>::max()) {
+    throw InvalidInput("mesh.triangles", "too many triangles for binary STL");
+  }
+  const double floatMax = static_cast<double>(std::numeric_limits<float>::max());
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    if (!mesh.vertices[i].allFinite() || mesh.vertices[i].cwiseAbs().maxCoeff() > floatMax) {
+      throw InvalidInput("mesh.vertices[" + std::to_string(i) + "]",
+                         "coordinate not finite or outside single precision range");
+    }
+  }
+
+  std::string data;
+  data.reserve(84 + 50 * mesh.triangles.size());
+  std::string header = "CubePlan binary STL";
+  header.resize(80, ' ');
+  data += header;
+  putU32(data, static_cast<std::uint32_t>(mesh.triangles.size()));
+  for (const Vector3i& t : mesh.triangles) {
+    const Vector3d& a = mesh.vertices[static_cast<std::size_t>(t[0])];
+    const Vector3d& b = mesh.vertices[static_cast<std::size_t>(t[1])];
+    const Vector3d& c = mesh.vertices[static_cast<std::size_t>(t[2])];
+    Vector3d n = (b - a).cross(c - a);
+    const double len = n.norm();
+    n = len > 0.0 ? Vector3d(n / len) : Vector3d::Zero();
+    for (const Vector3d* p : std::initializer_list<const Vector3d*>{&n, &a, &b, &c}) {
+      putF32(data, p->x());
+      putF32(data, p->y());
+      putF32(data, p->z());
+    }
+    data.push_back('\0');  // attribute byte count
+    data.push_back('\0');
+  }
+
+  const std::string tmp = path + uniqueSuffix();
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) {
+      throw MeshError(path, "cannot create temporary file " + tmp);
+    }
+    f.write(data.data(), static_cast<std::streamsize>(data.size()));
+    f.close();
+    if (!f) {
+      std::error_code ignored;
+      std::filesystem::remove(tmp, ignored);
+      throw MeshError(path, "cannot write temporary file " + tmp);
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw MeshError(path, "cannot rename temporary file into place: " + ec.message());
+  }
+}
+
+}  // namespace cubeplan::scene
