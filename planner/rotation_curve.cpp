@@ -5,6 +5,7 @@
 
 #include "planner/errors.hpp"
 #include "planner/so3.hpp"
+#include "planner/spline.hpp"
 
 namespace cubeplan::planner {
 
@@ -115,24 +116,7 @@ void RotationCurve::build(const Eigen::Vector3d& w0, const Eigen::Matrix3d& Rg,
 }
 
 int RotationCurve::segmentAt(double t) const {
-  const int n = segmentCount();
-  if (n <= 1 || !(t > 0.0)) {  // also catches NaN
-    return 0;
-  }
-  if (t >= horizon_) {
-    return n - 1;
-  }
-  int k = static_cast<int>(t / delta_);
-  if (k > n - 1) {
-    k = n - 1;
-  }
-  // Make the result consistent with the knots t_i = i·Δ despite rounding in t/Δ.
-  if (k + 1 <= n - 1 && t >= (k + 1) * delta_) {
-    ++k;
-  } else if (k > 0 && t < k * delta_) {
-    --k;
-  }
-  return k;
+  return segmentIndex(t, delta_, segmentCount(), horizon_);
 }
 
 RotationCurve::Sample RotationCurve::eval(double t) const {

@@ -43,25 +43,28 @@ void requireFiniteVector(const Eigen::Vector3d& v, const char* field) {
 // ---------------------------------------------------------------------------------
 // PositionCurve
 
-int PositionCurve::segmentAt(double t) const {
-  const int n = segmentCount();
-  if (n <= 1 || !(t > 0.0)) {  // also catches NaN
+int segmentIndex(double t, double delta, int count, double horizon) {
+  if (count <= 1 || !(t > 0.0)) {  // also catches NaN
     return 0;
   }
-  if (t >= horizon_) {
-    return n - 1;
+  if (t >= horizon) {
+    return count - 1;
   }
-  int k = static_cast<int>(t / delta_);
+  int k = static_cast<int>(t / delta);
+  if (k > count - 1) {
+    k = count - 1;
+  }
   // Make the result consistent with the knots t_i = i·Δ despite rounding in t/Δ.
-  if (k > n - 1) {
-    k = n - 1;
-  }
-  if (k + 1 <= n - 1 && t >= (k + 1) * delta_) {
+  if (k + 1 <= count - 1 && t >= (k + 1) * delta) {
     ++k;
-  } else if (k > 0 && t < k * delta_) {
+  } else if (k > 0 && t < k * delta) {
     --k;
   }
   return k;
+}
+
+int PositionCurve::segmentAt(double t) const {
+  return segmentIndex(t, delta_, segmentCount(), horizon_);
 }
 
 void PositionCurve::requireSegment(int segment) const {

@@ -19,6 +19,12 @@ namespace cubeplan::planner {
 
 enum class Continuity { C2 = 2, C3 = 3 };
 
+/// Index of the segment of `count` segments of duration `delta` (horizon = count·delta)
+/// that contains t, clamped to [0, count − 1]: a time on an interior knot belongs to the
+/// later segment, t ≥ horizon to the last one, NaN to the first. Robust to rounding in
+/// t/delta at the knots.
+int segmentIndex(double t, double delta, int count, double horizon);
+
 /// Piecewise polynomial x(t) = Σ_j C_k(:, j) h^j on segment k, with local time
 /// h = t − kΔ ∈ [0, Δ] and degree ≤ 4. Produced by PositionSplineModel::fit.
 class PositionCurve {
