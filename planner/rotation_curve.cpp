@@ -133,8 +133,9 @@ RotationCurve::Sample RotationCurve::evalInSegment(int segment, double h) const 
   const Eigen::Vector3d r = ((s.c3 * h + s.c2) * h + s.c1) * h;
   const Eigen::Vector3d rDot = (3.0 * h * s.c3 + 2.0 * s.c2) * h + s.c1;
   const Eigen::Vector3d rDdot = 6.0 * h * s.c3 + 2.0 * s.c2;
-  const so3::BodyRate rate = so3::bodyRate(r, rDot, rDdot);
-  return {s.R * so3::exp(r), rate.omega, rate.omegaDot};
+  Eigen::Matrix3d E;
+  const so3::BodyRate rate = so3::bodyRate(r, rDot, rDdot, &E);
+  return {s.R * E, rate.omega, rate.omegaDot};
 }
 
 }  // namespace cubeplan::planner

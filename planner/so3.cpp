@@ -97,24 +97,32 @@ Matrix3d dexpInv(const Vector3d& r) {
   return Matrix3d::Identity() - 0.5 * W + d * W * W;
 }
 
-BodyRate bodyRate(const Vector3d& r, const Vector3d& rDot, const Vector3d& rDdot) {
+BodyRate bodyRate(const Vector3d& r, const Vector3d& rDot, const Vector3d& rDdot,
+                  Matrix3d* expOut) {
   // ω = dexp(−r) ṙ = ṙ − B r×ṙ + C r×(r×ṙ), B = (1−cos θ)/θ², C = (θ−sin θ)/θ³.
   // ω̇ = dexp(−r) r̈ − Ḃ r×ṙ + Ċ r×(r×ṙ) + C ṙ×(r×ṙ), with Ḃ = (B'/θ)(r·ṙ).
   const double theta = r.norm();
-  const Coefficients k = coefficients(theta);
   double dB;  // B'(θ)/θ
   double dC;  // C'(θ)/θ
   const double t2 = theta * theta;
+  Coefficients k;
   if (theta < kSmallDerivative) {
+    k = coefficients(theta);
     dB = -1.0 / 12.0 + t2 / 180.0 - t2 * t2 / 6720.0;
     dC = -1.0 / 60.0 + t2 / 1260.0 - t2 * t2 / 60480.0;
   } else {
-    const double s = std::sin(theta);
-    const double half = std::sin(0.5 * theta);
-    const double oneMinusCos = 2.0 * half * half;
+    // One sine and cosine of θ/2 give everything: sin θ = 2 s c, 1 − cos θ = 2 s².
+    const double sh = std::sin(0.5 * theta), ch = std::cos(0.5 * theta);
+    const double s = 2.0 * sh * ch;
+    const double oneMinusCos = 2.0 * sh * sh;
     const double t4 = t2 * t2;
+    k = {s / theta, oneMinusCos / t2, (theta - s) / (t2 * theta)};
     dB = (theta * s - 2.0 * oneMinusCos) / t4;
     dC = oneMinusCos / t4 - 3.0 * (theta - s) / (t4 * theta);
+  }
+  if (expOut != nullptr) {
+    const Matrix3d W = hat(r);
+    *expOut = Matrix3d::Identity() + k.a * W + k.b * W * W;
   }
   const Vector3d rxv = r.cross(rDot);
   const Vector3d rxa = r.cross(rDdot);

@@ -35,7 +35,10 @@ struct BodyRate {
   Vector3d omega;
   Vector3d omegaDot;
 };
-BodyRate bodyRate(const Vector3d& r, const Vector3d& rDot, const Vector3d& rDdot);
+/// When `expOut` is given, exp(r) is written there too (one sine/cosine evaluation for
+/// both).
+BodyRate bodyRate(const Vector3d& r, const Vector3d& rDot, const Vector3d& rDdot,
+                  Matrix3d* expOut = nullptr);
 
 /// Unit quaternion (w, x, y, z) of a rotation matrix, with w ≥ 0.
 Quaterniond toQuaternion(const Matrix3d& R);
