@@ -1,0 +1,181 @@
+#include "planner/export.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "planner/errors.hpp"
+#include "planner/so3.hpp"
+
+namespace cubeplan::planner {
+
+namespace {
+
+int rowCount(double horizon, double rate) {
+  requirePositive(rate, "export.rate");
+  return static_cast<int>(std::floor(horizon * rate + 1e-9)) + 1;
+}
+
+void appendNumber(std::string& out, double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.12g", v);
+  out += buf;
+}
+
+// Exact control of the motion at t, from the segment that contains (t − ε) when
+// `fromLeft`, so that an interval ending on a knot integrates the right polynomial.
+Wrench wrenchAt(const Motion& motion, double t, bool fromLeft) {
+  int seg = motion.position().segmentAt(t);
+  double h = t - seg * motion.segmentDuration();
+  if (fromLeft && seg > 0 && h <= 1e-12) {
+    --seg;
+    h = motion.segmentDuration();
+  }
+  return motion.atSegment(seg, h).wrench;
+}
+
+}  // namespace
+
+std::string trajectoryCsv(const TrajectoryGenerator& generator, const Motion& motion, double rate) {
+  const double T = generator.options().horizon;
+  const int n = rowCount(T, rate);
+  std::string out = "t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz\n";
+  out.reserve(out.size() + static_cast<std::size_t>(n) * 200);
+  for (int k = 0; k < n; ++k) {
+    const double t = (k == n - 1 && std::abs(k / rate - T) < 1e-9) ? T : k / rate;
+    const TrajectoryPoint p = motion.at(t);
+    const Eigen::Quaterniond q = so3::toQuaternion(p.state.R);
+    const double row[14] = {t,
+                            p.state.x.x(),
+                            p.state.x.y(),
+                            p.state.x.z(),
+                            p.state.v.x(),
+                            p.state.v.y(),
+                            p.state.v.z(),
+                            q.w(),
+                            q.x(),
+                            q.y(),
+                            q.z(),
+                            p.state.w.x(),
+                            p.state.w.y(),
+                            p.state.w.z()};
+    for (int i = 0; i < 14; ++i) {
+      if (i > 0)
+        out += ',';
+      appendNumber(out, row[i]);
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+std::string commandsCsv(const TrajectoryGenerator& generator, const Motion& motion, double rate) {
+  const ThrusterLayout& layout = generator.layout();
+  const double T = generator.options().horizon;
+  const int n = rowCount(T, rate);
+  std::string out = "t,force_x,force_y,force_z,torque_x,torque_y,torque_z";
+  for (const std::string& name : layout.actuatorNames()) {
+    out += ',' + name;
+  }
+  out += '\n';
+  // 3-point Gauss–Legendre nodes and weights on [0, 1].
+  const double g = std::sqrt(0.6);
+  const double nodes[3] = {0.5 * (1.0 - g), 0.5, 0.5 * (1.0 + g)};
+  const double weights[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
+  Eigen::VectorXd u(layout.actuatorCount());
+  for (int k = 0; k < n; ++k) {
+    const double t0 = k / rate;
+    const double t1 = std::min((k + 1) / rate, T);
+    Wrench mean;
+    if (t1 > t0 + 1e-12) {
+      // Split the interval at a knot so each piece integrates one polynomial segment.
+      const double D = motion.segmentDuration();
+      const double knot = std::ceil(t0 / D - 1e-12) * D;
+      std::vector<std::pair<double, double>> pieces;
+      if (knot > t0 + 1e-12 && knot < t1 - 1e-12) {
+        pieces = {{t0, knot}, {knot, t1}};
+      } else {
+        pieces = {{t0, t1}};
+      }
+      for (const auto& [a, b] : pieces) {
+        for (int j = 0; j < 3; ++j) {
+          const double t = a + nodes[j] * (b - a);
+          const Wrench w = wrenchAt(motion, t, true);
+          const double f = weights[j] * (b - a) / (t1 - t0);
+          mean.force += f * w.force;
+          mean.torque += f * w.torque;
+        }
+      }
+    }
+    Eigen::Matrix<double, 6, 1> w;
+    w << mean.torque, mean.force;
+    layout.allocateInto(w, u);
+    const double t = (k == n - 1 && std::abs(t0 - T) < 1e-9) ? T : t0;
+    appendNumber(out, t);
+    for (int i = 0; i < 3; ++i) {
+      out += ',';
+      appendNumber(out, mean.force[i]);
+    }
+    for (int i = 0; i < 3; ++i) {
+      out += ',';
+      appendNumber(out, mean.torque[i]);
+    }
+    for (Eigen::Index i = 0; i < u.size(); ++i) {
+      out += ',';
+      appendNumber(out, u[i]);
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+Wrench CommandSequence::at(double time) const {
+  if (t.empty()) {
+    return {};
+  }
+  const auto it = std::upper_bound(t.begin(), t.end(), time);
+  const auto k = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - t.begin()) - 1));
+  return wrench[k];
+}
+
+CommandSequence parseCommandsCsv(const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  CommandSequence seq;
+  if (!std::getline(in, line) ||
+      line.rfind("t,force_x,force_y,force_z,torque_x,torque_y,torque_z", 0) != 0) {
+    throw InvalidInput(
+        "commands.csv",
+        "line 1: expected the header t,force_x,force_y,force_z,torque_x,torque_y,torque_z,…");
+  }
+  int lineNo = 1;
+  while (std::getline(in, line)) {
+    ++lineNo;
+    if (line.empty())
+      continue;
+    double v[7];
+    const char* s = line.c_str();
+    for (int i = 0; i < 7; ++i) {
+      char* end = nullptr;
+      v[i] = std::strtod(s, &end);
+      if (end == s || !std::isfinite(v[i]) || (i < 6 && *end != ',')) {
+        throw InvalidInput("commands.csv", "line " + std::to_string(lineNo) +
+                                               ": expected at least 7 comma-separated numbers");
+      }
+      s = end + (*end == ',' ? 1 : 0);
+    }
+    if (!seq.t.empty() && v[0] <= seq.t.back()) {
+      throw InvalidInput("commands.csv",
+                         "line " + std::to_string(lineNo) + ": times must increase");
+    }
+    seq.t.push_back(v[0]);
+    Wrench w;
+    w.force = Eigen::Vector3d(v[1], v[2], v[3]);
+    w.torque = Eigen::Vector3d(v[4], v[5], v[6]);
+    seq.wrench.push_back(w);
+  }
+  return seq;
+}
+
+}  // namespace cubeplan::planner

@@ -1,0 +1,375 @@
+#include "planner/planning.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "planner/errors.hpp"
+#include "planner/so3.hpp"
+
+namespace cubeplan::planner {
+
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+void requireUnit(const Vector3d& v, const std::string& field) {
+  if (!v.allFinite() || v.norm() < 1e-9) {
+    throw InvalidInput(field, "must be a finite non-zero direction");
+  }
+}
+
+void validateCone(const ConeConstraint& c, const std::string& field) {
+  requireUnit(c.axis, field + ".axis");
+  requireUnit(c.sensor, field + ".sensor");
+  requireFinite(c.halfAngle, field + ".half_angle");
+  if (c.halfAngle <= 0.0 || c.halfAngle >= std::acos(-1.0)) {
+    throw InvalidInput(field + ".half_angle", "must lie strictly between 0 and 180 degrees");
+  }
+}
+
+// Bounds on the linear and angular acceleration any admissible control can produce
+// (used by the collision sweep). External forces are added by the caller per sample.
+struct AccelerationBounds {
+  double linear = 0.0;   // m/s² from the thrusters
+  double angular = 0.0;  // rad/s² from thrusters and ACS, plus gyroscopic terms
+};
+
+AccelerationBounds accelerationBounds(const Vehicle& v, const ThrusterLayout& layout,
+                                      double maxRate) {
+  AccelerationBounds b;
+  double torque = 0.0;
+  for (const Thruster& t : layout.thrusters()) {
+    b.linear += t.maxThrust / v.mass;
+    torque += t.position.cross(t.direction).norm() * t.maxThrust;
+  }
+  if (layout.acs()) {
+    torque += std::sqrt(3.0) * layout.acs()->maxTorque;
+  }
+  const double jMin = v.inertia.minCoeff();
+  const double jMax = v.inertia.maxCoeff();
+  const double gyro = std::isfinite(maxRate) ? jMax * maxRate * maxRate : 0.0;
+  b.angular = (torque + gyro) / jMin;
+  return b;
+}
+
+class WaypointEvaluator final : public SampleEvaluator {
+ public:
+  WaypointEvaluator(const PlanningProblem& p, const TrajectoryGenerator& g,
+                    const AccelerationBounds& a)
+      : problem_(p), gen_(g), accel_(a) {}
+
+  Evaluation evaluate(const Eigen::VectorXd& z) override {
+    decodeWaypoints(z, positions_, attitudes_);
+    gen_.generate(positions_, attitudes_, motion_, traj_);
+    const Metrics m = computeMetrics(gen_, traj_);
+    return score(problem_, gen_, traj_, m, accel_);
+  }
+
+  static Evaluation score(const PlanningProblem& problem, const TrajectoryGenerator& gen,
+                          const SampledTrajectory& traj, const Metrics& m,
+                          const AccelerationBounds& accel) {
+    const auto n = static_cast<double>(traj.points.size());
+    const PlanningConstraints& c = problem.constraints;
+    const double maxRate = std::min(c.maxRate, gen.layout().maxRate());
+    // Violation: the fraction of samples breaking each constraint plus how far the
+    // worst one goes, so that the optimizer's fallback can rank infeasible samples.
+    double violation =
+        (m.allocationFailures + m.thrustViolations + m.torqueViolations + m.singularSamples) / n;
+    int rateBad = 0, speedBad = 0, coneBad = 0;
+    double rateExcess = 0.0, speedExcess = 0.0, coneExcess = 0.0;
+    for (const TrajectoryPoint& p : traj.points) {
+      const double w = p.state.w.norm();
+      if (w > maxRate) {
+        ++rateBad;
+        rateExcess = std::max(rateExcess, w / maxRate - 1.0);
+      }
+      const double s = p.state.v.norm();
+      if (s > c.maxSpeed) {
+        ++speedBad;
+        speedExcess = std::max(speedExcess, s / c.maxSpeed - 1.0);
+      }
+      if (c.fieldOfView) {
+        const double g = c.fieldOfView->axis.dot(p.state.R * c.fieldOfView->sensor) -
+                         std::cos(c.fieldOfView->halfAngle);
+        if (g < 0.0) {
+          ++coneBad;
+          coneExcess = std::max(coneExcess, -g);
+        }
+      }
+      if (c.keepOut) {
+        const double g =
+            std::cos(c.keepOut->halfAngle) - c.keepOut->axis.dot(p.state.R * c.keepOut->sensor);
+        if (g < 0.0) {
+          ++coneBad;
+          coneExcess = std::max(coneExcess, -g);
+        }
+      }
+    }
+    violation += (rateBad + speedBad + coneBad) / n + rateExcess + speedExcess + coneExcess;
+    // Collision checks are the expensive part: only for samples that pass the rest.
+    if (violation <= 0.0 && problem.collision) {
+      const double fext = problem.environment.model == Environment::Model::None
+                              ? 0.0
+                              : 2.0 *
+                                    problem.environment
+                                        .force(traj.points.front().state.x,
+                                               traj.points.front().state.v, gen.vehicle().mass)
+                                        .norm() /
+                                    gen.vehicle().mass;
+      const int hits = countCollisions(*problem.collision, traj, c.clearance,
+                                       accel.linear + fext + 1e-6, accel.angular);
+      violation += hits / n + (hits > 0 ? 1.0 : 0.0);
+    }
+    Evaluation e;
+    e.violation = violation;
+    switch (problem.cost) {
+      case CostModel::ThrustTorque: {
+        double sum = 0.0;
+        const int nThr = static_cast<int>(gen.layout().thrusters().size());
+        const bool acs = gen.layout().acs().has_value();
+        auto integrand = [&](int k) {
+          double v = traj.commands.col(k).head(nThr).sum();
+          if (acs) {
+            v += traj.commands.col(k).tail(3).norm();
+          }
+          return v;
+        };
+        for (std::size_t k = 1; k < traj.points.size(); ++k) {
+          sum += 0.5 * (traj.points[k].t - traj.points[k - 1].t) *
+                 (integrand(static_cast<int>(k)) + integrand(static_cast<int>(k) - 1));
+        }
+        e.cost = sum;
+        break;
+      }
+      case CostModel::Fuel:
+        e.cost = m.fuel;
+        break;
+      case CostModel::TimeFuel:
+        e.cost = m.duration + problem.lambda * m.fuel;
+        break;
+    }
+    return e;
+  }
+
+ private:
+  const PlanningProblem& problem_;
+  const TrajectoryGenerator& gen_;
+  AccelerationBounds accel_;
+  Eigen::Matrix3Xd positions_;
+  std::vector<Matrix3d> attitudes_;
+  Motion motion_;
+  SampledTrajectory traj_;
+};
+
+}  // namespace
+
+void PlanningConstraints::validate() const {
+  if (std::isnan(maxSpeed) || maxSpeed <= 0.0) {
+    throw InvalidInput("constraints.max_speed", "must be positive");
+  }
+  if (std::isnan(maxRate) || maxRate <= 0.0) {
+    throw InvalidInput("constraints.max_rate", "must be positive");
+  }
+  requireNonNegative(clearance, "constraints.clearance");
+  if (fieldOfView) {
+    validateCone(*fieldOfView, "constraints.field_of_view");
+  }
+  if (keepOut) {
+    validateCone(*keepOut, "constraints.sun_keep_out");
+  }
+}
+
+void PlanningProblem::validate() const {
+  vehicle.validate();
+  environment.validate();
+  boundary.validate();
+  generator.validate();
+  constraints.validate();
+  optimizer.validate();
+  requireNonNegative(positionSpread, "planner.position_spread");
+  requirePositive(attitudeSpread, "planner.attitude_spread");
+  if (cost == CostModel::TimeFuel) {
+    requireNonNegative(lambda, "cost.lambda");
+  }
+  if (generator.waypoints < 1) {
+    throw InvalidInput("planner.waypoints", "planning needs at least one waypoint");
+  }
+}
+
+const char* toString(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::Planned:
+      return "planned";
+    case PlanStatus::NoFeasiblePlan:
+      return "no_feasible_plan";
+    case PlanStatus::Cancelled:
+      return "cancelled";
+  }
+  return "unknown";
+}
+
+void decodeWaypoints(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
+                     std::vector<Matrix3d>& attitudes) {
+  const auto m = static_cast<int>(z.size() / 7);
+  positions.resize(3, m);
+  attitudes.resize(m);
+  for (int i = 0; i < m; ++i) {
+    positions.col(i) = z.segment<3>(7 * i);
+    const Eigen::Vector4d q = z.segment<4>(7 * i + 3);
+    const double n = q.norm();
+    attitudes[i] =
+        n > 1e-12 ? Eigen::Quaterniond(q[0] / n, q[1] / n, q[2] / n, q[3] / n).toRotationMatrix()
+                  : Matrix3d::Identity();
+  }
+}
+
+Eigen::VectorXd encodeWaypoints(const Eigen::Matrix3Xd& positions,
+                                const std::vector<Matrix3d>& attitudes) {
+  const auto m = static_cast<int>(positions.cols());
+  Eigen::VectorXd z(7 * m);
+  for (int i = 0; i < m; ++i) {
+    z.segment<3>(7 * i) = positions.col(i);
+    const Eigen::Quaterniond q = so3::toQuaternion(attitudes[i]);
+    z.segment<4>(7 * i + 3) << q.w(), q.x(), q.y(), q.z();
+  }
+  return z;
+}
+
+int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, double clearance,
+                    double aMax, double alphaMax) {
+  const double r = world.boundingRadius();
+  const auto n = static_cast<int>(traj.points.size());
+  int hits = 0;
+  // Sweep radius of a block [k0, k1] tested at its middle sample c: every vehicle point
+  // stays within s(‖v_c‖ + ‖ω_c‖r) + s²/2 (a_max + ω̇_max r) of its place at t_c, with
+  // s = the longest time from t_c to the block's ends (plus half a sample gap at either
+  // end, which the neighbouring blocks do not cover).
+  auto test = [&](auto&& self, int k0, int k1) -> void {
+    const int c = (k0 + k1) / 2;
+    const TrajectoryPoint& p = traj.points[c];
+    const double before = k0 > 0 ? 0.5 * (traj.points[k0].t - traj.points[k0 - 1].t) : 0.0;
+    const double after = k1 < n - 1 ? 0.5 * (traj.points[k1 + 1].t - traj.points[k1].t) : 0.0;
+    const double s = std::max(p.t - traj.points[k0].t + before, traj.points[k1].t - p.t + after);
+    const double sweep =
+        s * (p.state.v.norm() + p.state.w.norm() * r) + 0.5 * s * s * (aMax + alphaMax * r);
+    if (!world.intersects(p.state.R, p.state.x, clearance + sweep)) {
+      return;
+    }
+    if (k0 == k1) {
+      ++hits;
+      return;
+    }
+    self(self, k0, c);
+    self(self, c + 1, k1);
+  };
+  constexpr int kBlock = 8;
+  for (int k0 = 0; k0 < n; k0 += kBlock) {
+    test(test, k0, std::min(n - 1, k0 + kBlock - 1));
+  }
+  return hits;
+}
+
+Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer& observer,
+          std::stop_token stop) {
+  problem.validate();
+  BoundaryConditions boundary = problem.boundary;
+  if (problem.goalAttitudeFree && problem.layout.mode() != ActuationMode::SingleAxis) {
+    boundary.goalAttitude = boundary.start.R;  // hold the attitude: no reason to turn
+  }
+  auto gen = std::make_shared<const TrajectoryGenerator>(
+      problem.vehicle, problem.environment, problem.layout, boundary, problem.generator);
+
+  if (problem.collision) {
+    const double c0 = problem.collision->clearance(boundary.start.R, boundary.start.x);
+    if (c0 < problem.constraints.clearance) {
+      throw InvalidInput("start.position",
+                         c0 < 0.0 ? "the vehicle at the start intersects an obstacle"
+                                  : "the vehicle at the start is closer to an obstacle than "
+                                    "constraints.clearance");
+    }
+    // At the goal attitude as given (for a single-axis vehicle the desired one; the
+    // trajectory check covers the attitude the plan actually reaches).
+    const double cg = problem.collision->clearance(boundary.goalAttitude, boundary.goalPosition) -
+                      problem.constraints.clearance;
+    if (cg < 0.0) {
+      throw InvalidInput("goal.position",
+                         "the vehicle at the goal intersects an obstacle (or is closer than "
+                         "constraints.clearance): the goal is unreachable");
+    }
+  }
+
+  // Algorithm 1, steps 1–2: equally spaced waypoints, covariance covering the workspace.
+  Eigen::Matrix3Xd positions;
+  std::vector<Matrix3d> attitudes;
+  gen->straightLineWaypoints(positions, attitudes);
+  CrossEntropyProblem ce;
+  ce.initialMean = encodeWaypoints(positions, attitudes);
+  const int m = problem.generator.waypoints;
+  const double span = (boundary.goalPosition - boundary.start.x).norm();
+  const double sigma =
+      problem.positionSpread > 0.0 ? problem.positionSpread : 0.5 * std::max(0.5, span);
+  Eigen::VectorXd diag(7 * m);
+  for (int i = 0; i < m; ++i) {
+    diag.segment<3>(7 * i).setConstant(sigma * sigma);
+    diag.segment<4>(7 * i + 3).setConstant(problem.attitudeSpread * problem.attitudeSpread);
+  }
+  ce.initialCovariance = diag.asDiagonal();
+  ce.project = [m](Eigen::VectorXd& z, const Eigen::VectorXd& mean) {
+    for (int i = 0; i < m; ++i) {
+      auto q = z.segment<4>(7 * i + 3);
+      const double n = q.norm();
+      if (n < 1e-9) {
+        q = mean.segment<4>(7 * i + 3).normalized();
+      } else {
+        q /= n;
+      }
+      if (q.dot(mean.segment<4>(7 * i + 3)) < 0.0) {
+        q = -q;  // q and −q are one rotation: stay on the mean's hemisphere
+      }
+    }
+  };
+  const AccelerationBounds accel =
+      accelerationBounds(problem.vehicle, problem.layout,
+                         std::min(problem.constraints.maxRate, problem.layout.maxRate()));
+  const PlanningProblem* pp = &problem;
+  const TrajectoryGenerator* g = gen.get();
+  ce.makeEvaluator = [pp, g, accel]() -> std::unique_ptr<SampleEvaluator> {
+    return std::make_unique<WaypointEvaluator>(*pp, *g, accel);
+  };
+
+  CrossEntropyOptimizer optimizer(problem.optimizer);
+  optimizer.setObserver(observer);
+  const CrossEntropyResult result = optimizer.run(ce, stop);
+
+  Plan out;
+  out.optimizerStatus = result.status;
+  out.iterations = result.statistics;
+  out.generator = gen;
+  if (result.bestZ.size() == 0) {
+    out.status = result.status == CrossEntropyStatus::Cancelled ? PlanStatus::Cancelled
+                                                                : PlanStatus::NoFeasiblePlan;
+    return out;
+  }
+  decodeWaypoints(result.bestZ, out.waypoints, out.waypointAttitudes);
+  gen->generate(out.waypoints, out.waypointAttitudes, out.motion, out.trajectory);
+  out.metrics = computeMetrics(*gen, out.trajectory);
+  const Evaluation e = WaypointEvaluator::score(problem, *gen, out.trajectory, out.metrics, accel);
+  out.cost = e.cost;
+  out.violation = e.violation;
+  if (problem.collision) {
+    for (const TrajectoryPoint& p : out.trajectory.points) {
+      out.minClearance =
+          std::min(out.minClearance, problem.collision->clearance(p.state.R, p.state.x));
+    }
+  }
+  if (result.status == CrossEntropyStatus::Cancelled) {
+    out.status = PlanStatus::Cancelled;
+  } else {
+    out.status = e.feasible() ? PlanStatus::Planned : PlanStatus::NoFeasiblePlan;
+  }
+  return out;
+}
+
+}  // namespace cubeplan::planner

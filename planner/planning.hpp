@@ -1,0 +1,106 @@
+#pragma once
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <optional>
+#include <stop_token>
+#include <vector>
+
+#include "planner/collision.hpp"
+#include "planner/cross_entropy.hpp"
+#include "planner/inversion.hpp"
+#include "planner/metrics.hpp"
+
+/// Planning (§V): cross-entropy optimisation of the waypoints z = (x_i, q_i), i = 1..m,
+/// z ∈ R^{7m}, each sample mapped to exact controls by the trajectory generator and
+/// scored by its cost; samples that violate a constraint are discarded by the optimizer.
+namespace cubeplan::planner {
+
+/// A cone on a body axis: `sensor` (body) against `axis` (frame), half-angle in rad.
+struct ConeConstraint {
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
+  double halfAngle = 0.5;
+  Eigen::Vector3d sensor = Eigen::Vector3d::UnitX();
+};
+
+enum class CostModel {
+  ThrustTorque,  ///< paper (39): ∫ (Σ thruster commands + ‖τ_ACS‖) dt  (= |u4| + ‖u_{1:3}‖)
+  Fuel,          ///< ∫ ‖u‖₁ dt over the thrusters (total impulse, N·s)
+  TimeFuel,      ///< ∫ (1 + λ‖u‖₁) dt = T + λ·fuel
+};
+
+struct PlanningConstraints {
+  double maxSpeed = std::numeric_limits<double>::infinity();  ///< v_max, m/s (10)
+  double maxRate = std::numeric_limits<double>::infinity();  ///< ‖ω‖ bound on top of the layout's
+  double clearance = 0.0;  ///< extra distance to keep from every obstacle, m (11)
+  std::optional<ConeConstraint> fieldOfView;  ///< axisᵀ R sensor ≥ cos β for all t (12)
+  std::optional<ConeConstraint> keepOut;      ///< axisᵀ R sensor ≤ cos β for all t (sun)
+  void validate() const;
+};
+
+struct PlanningProblem {
+  Vehicle vehicle;
+  Environment environment;
+  ThrusterLayout layout = ThrusterLayout::acsPlusZ();
+  BoundaryConditions boundary;
+  bool goalAttitudeFree = true;  ///< fully actuated: hold the start attitude at the goal
+  GeneratorOptions generator;    ///< horizon T, waypoints m, control step h
+  PlanningConstraints constraints;
+  CostModel cost = CostModel::ThrustTorque;
+  double lambda = 1.0;                              ///< weight of fuel in TimeFuel
+  std::shared_ptr<const CollisionQuery> collision;  ///< null: no obstacles
+  CrossEntropySettings optimizer;
+  /// Standard deviation of the initial waypoint distribution, m (Algorithm 1 step 2); 0:
+  /// half the larger of 0.5 m and the start–goal distance, so that the ±2σ region covers
+  /// the workspace between and around them.
+  double positionSpread = 0.0;
+  double attitudeSpread = 0.3;  ///< of each quaternion component
+
+  void validate() const;
+};
+
+enum class PlanStatus { Planned, NoFeasiblePlan, Cancelled };
+const char* toString(PlanStatus status);
+
+/// The result of planning: the best waypoints, their trajectory and controls.
+struct Plan {
+  PlanStatus status = PlanStatus::NoFeasiblePlan;
+  CrossEntropyStatus optimizerStatus = CrossEntropyStatus::NoFeasible;
+  Eigen::Matrix3Xd waypoints;
+  std::vector<Eigen::Matrix3d> waypointAttitudes;
+  std::shared_ptr<const TrajectoryGenerator> generator;
+  Motion motion;  ///< exact motion and controls at any t (refers to *generator)
+  SampledTrajectory trajectory;
+  Metrics metrics;
+  double cost = std::numeric_limits<double>::infinity();
+  double violation = std::numeric_limits<double>::infinity();
+  double minClearance = std::numeric_limits<double>::infinity();  ///< over the samples, m
+  std::vector<CrossEntropyStatistics> iterations;
+};
+
+/// Decodes z into waypoint positions and rotations (quaternions normalised).
+void decodeWaypoints(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
+                     std::vector<Eigen::Matrix3d>& attitudes);
+Eigen::VectorXd encodeWaypoints(const Eigen::Matrix3Xd& positions,
+                                const std::vector<Eigen::Matrix3d>& attitudes);
+
+/// Checks the problem (InvalidInput naming the field, including a start or goal pose that
+/// intersects an obstacle) and runs the optimizer. `observer` sees every iteration;
+/// `stop` cancels within one sample's time and returns the best plan so far.
+Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer& observer = {},
+          std::stop_token stop = {});
+
+/// Conservative collision check of a sampled trajectory (the paper samples every h with
+/// PQP; here the gaps between samples are covered too). Between samples, every vehicle
+/// point stays within δ_k = (h/2)(‖v_k‖ + ‖ω_k‖r) + (h²/8)(a_max + ω̇_max r) of its
+/// position at the nearest sample, where r is the vehicle's bounding radius and a_max,
+/// ω̇_max bound the accelerations the layout can produce (its thrust and torque bounds
+/// plus the external force). So when the vehicle grown by clearance + δ_k at every sample
+/// touches nothing, the motion keeps at least `clearance` from every obstacle for all t,
+/// provided the controls stay within the layout's bounds (which feasibility requires).
+/// Coarse-to-fine: a block of samples is first tested as one pose grown by the block's
+/// sweep, and split only when that test hits. Returns the number of intersecting samples.
+int countCollisions(const CollisionQuery& world, const SampledTrajectory& trajectory,
+                    double clearance, double maxLinearAcceleration, double maxAngularAcceleration);
+
+}  // namespace cubeplan::planner

@@ -1,0 +1,415 @@
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <stop_token>
+#include <thread>
+#include <vector>
+
+#include "planner/cross_entropy.hpp"
+#include "planner/errors.hpp"
+
+namespace planner = cubeplan::planner;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using planner::CrossEntropyOptimizer;
+using planner::CrossEntropyProblem;
+using planner::CrossEntropySettings;
+using planner::CrossEntropyStatus;
+using planner::Evaluation;
+
+namespace {
+
+CrossEntropyProblem makeProblem(int n, double sigma, std::function<Evaluation(const VectorXd&)> f) {
+  CrossEntropyProblem p;
+  p.initialMean = VectorXd::Zero(n);
+  p.initialCovariance = sigma * sigma * MatrixXd::Identity(n, n);
+  p.makeEvaluator = planner::evaluatorFromFunction(std::move(f));
+  return p;
+}
+
+VectorXd target10() {
+  VectorXd t(10);
+  t << 1.0, -0.5, 2.0, 0.3, -1.5, 0.8, 0.0, -2.0, 1.2, 0.6;
+  return t;
+}
+
+Evaluation quadratic10(const VectorXd& z) {
+  VectorXd c(10);
+  c << 1, 2, 3, 4, 5, 1, 2, 3, 4, 5;
+  return {(c.array() * (z - target10()).array().square()).sum(), 0.0};
+}
+
+// Two equally good minima at (±3, 0).
+Evaluation twoWells(const VectorXd& z) {
+  const double a = (z - (VectorXd(2) << -3, 0).finished()).squaredNorm();
+  const double b = (z - (VectorXd(2) << 3, 0).finished()).squaredNorm();
+  return {std::min(a, b), 0.0};
+}
+
+template <class F>
+std::string fieldOf(F&& f) {
+  try {
+    f();
+  } catch (const planner::InvalidInput& e) {
+    return e.field();
+  }
+  return "(no throw)";
+}
+
+/// An evaluator with per-thread scratch: counts its own calls, no locking.
+struct CountingEvaluator final : planner::SampleEvaluator {
+  explicit CountingEvaluator(std::atomic<int>* created) { ++*created; }
+  Evaluation evaluate(const VectorXd& z) override {
+    ++calls;
+    scratch = z;  // mutable per-thread data
+    return quadratic10(scratch);
+  }
+  VectorXd scratch;
+  int calls = 0;
+};
+
+}  // namespace
+
+TEST(CrossEntropy, MinimisesASmoothQuadraticIn10D) {
+  CrossEntropySettings s;
+  s.samples = 400;
+  s.maxIterations = 40;
+  s.threads = 2;
+  const CrossEntropyOptimizer ce(s);
+  const planner::CrossEntropyResult r = ce.run(makeProblem(10, 2.0, quadratic10));
+  // On a smooth cost the KL between successive estimates stays at its sampling-noise
+  // level (≈ 0.1 for n = 10 and 40 elite samples), so the run ends on maxIterations.
+  EXPECT_EQ(r.status, CrossEntropyStatus::MaxIterations) << planner::toString(r.status);
+  EXPECT_EQ(r.iterations, 40);
+  ASSERT_TRUE(r.feasible());
+  EXPECT_LT((r.bestZ - target10()).norm(), 0.02);
+  EXPECT_LT(r.best.cost, 1e-3);
+  EXPECT_LT((r.mixture.mean(0) - target10()).norm(), 0.02);
+  ASSERT_EQ(static_cast<int>(r.statistics.size()), r.iterations);
+  for (std::size_t j = 1; j < r.statistics.size(); ++j) {
+    EXPECT_LE(r.statistics[j].bestCost, r.statistics[j - 1].bestCost);  // any-time best
+    EXPECT_GE(r.statistics[j].elapsedSeconds, r.statistics[j - 1].elapsedSeconds);
+  }
+  EXPECT_EQ(r.statistics.front().eliteSize, 40);
+  EXPECT_DOUBLE_EQ(r.statistics.front().feasibleFraction, 1.0);
+  EXPECT_LT(r.statistics.back().eliteThreshold, 1e-3 * r.statistics.front().eliteThreshold);
+}
+
+TEST(CrossEntropy, StopsWhenTheDistributionSettles) {
+  // A flat-bottomed bowl: once the samples lie inside the flat disc the elite is an
+  // arbitrary subset, the distribution stops moving and KL(p_{j−1} ‖ p_j) → noise level.
+  CrossEntropySettings s;
+  s.samples = 4000;
+  s.maxIterations = 60;
+  s.klTolerance = 0.01;
+  s.threads = 2;
+  const planner::CrossEntropyResult r =
+      CrossEntropyOptimizer(s).run(makeProblem(2, 3.0, [](const VectorXd& z) {
+        return Evaluation{std::max(0.0, (z - VectorXd::Constant(2, 1.0)).squaredNorm() - 0.25),
+                          0.0};
+      }));
+  EXPECT_EQ(r.status, CrossEntropyStatus::Converged) << planner::toString(r.status);
+  EXPECT_LT(r.iterations, 60);
+  EXPECT_LT(r.statistics.back().klDivergence, 0.01);
+  EXPECT_EQ(r.best.cost, 0.0);
+}
+
+TEST(CrossEntropy, FindsBothModesOfATwoWellFunction) {
+  const VectorXd left = (VectorXd(2) << -3, 0).finished();
+  const VectorXd right = (VectorXd(2) << 3, 0).finished();
+  for (int components : {2, 0}) {
+    SCOPED_TRACE("components = " + std::to_string(components));
+    CrossEntropySettings s;
+    s.samples = 1000;
+    s.maxIterations = 12;
+    s.components = components;
+    s.maxComponents = 4;
+    s.threads = 2;
+    int maxSeen = 0;
+    CrossEntropyOptimizer ce(s);
+    ce.setObserver([&](const planner::CrossEntropyIteration& it) {
+      maxSeen = std::max(maxSeen, it.statistics.components);
+    });
+    const planner::CrossEntropyResult r = ce.run(makeProblem(2, 3.0, twoWells));
+    ASSERT_TRUE(r.feasible());
+    EXPECT_LT(r.best.cost, 1e-3);
+    EXPECT_GE(maxSeen, 2);
+    if (components == 2) {
+      EXPECT_EQ(maxSeen, 2);
+    }
+    const planner::GaussianMixture& m = r.mixture;
+    ASSERT_GE(m.components(), 2);
+    // A component of substantial weight sits at each minimum.
+    for (const VectorXd& mode : {left, right}) {
+      double weightNear = 0.0;
+      for (int k = 0; k < m.components(); ++k) {
+        if ((m.mean(k) - mode).norm() < 0.1) {
+          weightNear += m.weight(k);
+        }
+      }
+      EXPECT_GT(weightNear, 0.1) << "mode " << mode.transpose();
+    }
+  }
+}
+
+TEST(CrossEntropy, ResultsDoNotDependOnTheThreadCount) {
+  for (int components : {1, 0}) {
+    CrossEntropySettings s;
+    s.samples = 300;
+    s.maxIterations = 8;
+    s.components = components;
+    s.seed = 12345;
+    std::vector<planner::CrossEntropyResult> results;
+    for (int threads : {1, 2, 4}) {
+      s.threads = threads;
+      results.push_back(CrossEntropyOptimizer(s).run(makeProblem(2, 3.0, [](const VectorXd& z) {
+        Evaluation e = twoWells(z);
+        e.violation = std::max(0.0, z[1] - 0.5);  // some samples infeasible
+        return e;
+      })));
+    }
+    for (std::size_t t = 1; t < results.size(); ++t) {
+      const auto& a = results[0];
+      const auto& b = results[t];
+      EXPECT_EQ(a.status, b.status);
+      EXPECT_EQ(a.bestZ, b.bestZ);
+      EXPECT_EQ(a.best.cost, b.best.cost);
+      ASSERT_EQ(a.statistics.size(), b.statistics.size());
+      for (std::size_t j = 0; j < a.statistics.size(); ++j) {
+        const auto& x = a.statistics[j];
+        const auto& y = b.statistics[j];
+        EXPECT_EQ(x.bestCost, y.bestCost);
+        EXPECT_EQ(x.iterationBestCost, y.iterationBestCost);
+        EXPECT_EQ(x.eliteThreshold, y.eliteThreshold);
+        EXPECT_EQ(x.feasibleFraction, y.feasibleFraction);
+        EXPECT_EQ(x.eliteSize, y.eliteSize);
+        EXPECT_EQ(x.components, y.components);
+        EXPECT_EQ(x.klDivergence, y.klDivergence);
+      }
+      ASSERT_EQ(a.mixture.components(), b.mixture.components());
+      for (int k = 0; k < a.mixture.components(); ++k) {
+        EXPECT_EQ(a.mixture.mean(k), b.mixture.mean(k));
+        EXPECT_EQ(a.mixture.covariance(k), b.mixture.covariance(k));
+      }
+    }
+  }
+}
+
+TEST(CrossEntropy, ConstrainedOptimumLiesOnTheBoundary) {
+  // min ‖z − (2, 2)‖² subject to z0 + z1 ≤ 2: the optimum (1, 1) is on the boundary.
+  CrossEntropySettings s;
+  s.samples = 500;
+  s.maxIterations = 60;
+  s.klTolerance = 1e-5;
+  s.threads = 2;
+  const VectorXd target = (VectorXd(2) << 2, 2).finished();
+  int infeasibleSeen = 0;
+  CrossEntropyOptimizer ce(s);
+  ce.setObserver([&](const planner::CrossEntropyIteration& it) {
+    for (int i : it.elite) {
+      infeasibleSeen += it.evaluations[i].feasible() ? 0 : 1;
+    }
+  });
+  const planner::CrossEntropyResult r = ce.run(makeProblem(2, 1.0, [&](const VectorXd& z) {
+    return Evaluation{(z - target).squaredNorm(), std::max(0.0, z[0] + z[1] - 2.0)};
+  }));
+  ASSERT_TRUE(r.feasible());
+  EXPECT_EQ(infeasibleSeen, 0);  // enough feasible samples: infeasible ones are discarded
+  EXPECT_LE(r.bestZ[0] + r.bestZ[1], 2.0);
+  EXPECT_GT(r.bestZ[0] + r.bestZ[1], 2.0 - 0.02);
+  EXPECT_LT((r.bestZ - VectorXd::Ones(2)).norm(), 0.05);
+  EXPECT_NEAR(r.best.cost, 2.0, 0.05);
+}
+
+TEST(CrossEntropy, InfeasibleStartFallsBackToLeastViolationAndReachesFeasibility) {
+  // Feasible set: a disc of radius 0.3 around (3, −1), which N(0, I) almost never hits.
+  const VectorXd centre = (VectorXd(2) << 3, -1).finished();
+  CrossEntropySettings s;
+  s.samples = 300;
+  s.maxIterations = 30;
+  s.threads = 2;
+  int firstFeasible = -1;
+  CrossEntropyOptimizer ce(s);
+  ce.setObserver([&](const planner::CrossEntropyIteration& it) {
+    if (firstFeasible < 0 && it.best.feasible()) {
+      firstFeasible = it.statistics.iteration;
+    }
+  });
+  const planner::CrossEntropyResult r = ce.run(makeProblem(2, 1.0, [&](const VectorXd& z) {
+    return Evaluation{z[0], std::max(0.0, (z - centre).norm() - 0.3)};
+  }));
+  ASSERT_FALSE(r.statistics.empty());
+  EXPECT_TRUE(r.statistics.front().infeasible);
+  EXPECT_EQ(r.statistics.front().eliteSize, 30);  // filled with the least violation
+  EXPECT_EQ(r.statistics.front().bestCost, std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(r.feasible()) << planner::toString(r.status);
+  EXPECT_NE(r.status, CrossEntropyStatus::NoFeasible);
+  EXPECT_LE((r.bestZ - centre).norm(), 0.3);
+  EXPECT_GT(firstFeasible, 0);
+  EXPECT_FALSE(r.statistics.back().infeasible);
+  // Minimising z0 inside the disc: the best lies near its left edge.
+  EXPECT_LT(r.bestZ[0], centre[0] - 0.25);
+
+  // A problem with no feasible point reports NoFeasible with the least violation found.
+  s.maxIterations = 3;
+  const planner::CrossEntropyResult none =
+      CrossEntropyOptimizer(s).run(makeProblem(2, 1.0, [](const VectorXd& z) {
+        return Evaluation{0.0, 1.0 + z.squaredNorm()};
+      }));
+  EXPECT_EQ(none.status, CrossEntropyStatus::NoFeasible);
+  EXPECT_FALSE(none.feasible());
+  EXPECT_GT(none.best.violation, 1.0);
+  EXPECT_NEAR(none.best.violation, 1.0, 0.05);
+}
+
+TEST(CrossEntropy, StopTokenCancelsPromptlyAndReturnsTheBestSoFar) {
+  using Clock = std::chrono::steady_clock;
+  CrossEntropySettings s;
+  s.samples = 1000;
+  s.threads = 2;
+  // ~2 ms per sample: one iteration takes ~1 s on two threads.
+  auto slow = [](const VectorXd& z) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    return twoWells(z);
+  };
+  std::stop_source source;
+  std::atomic<Clock::time_point::rep> requestedAt{0};
+  std::jthread canceller([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(60));
+    requestedAt = Clock::now().time_since_epoch().count();
+    source.request_stop();
+  });
+  const planner::CrossEntropyResult r =
+      CrossEntropyOptimizer(s).run(makeProblem(2, 3.0, slow), source.get_token());
+  const auto returned = Clock::now();
+  canceller.join();
+  const auto latency = returned - Clock::time_point(Clock::duration(requestedAt.load()));
+  EXPECT_EQ(r.status, CrossEntropyStatus::Cancelled);
+  EXPECT_LT(std::chrono::duration<double>(latency).count(), 0.25);  // generous: loaded CI
+  EXPECT_EQ(r.iterations, 0);
+  ASSERT_TRUE(r.feasible());  // samples evaluated before the stop count
+  EXPECT_EQ(r.best.cost, twoWells(r.bestZ).cost);
+
+  // A stop requested from the observer ends the run after that iteration.
+  std::stop_source fromObserver;
+  CrossEntropySettings fast;
+  fast.samples = 200;
+  fast.threads = 2;
+  CrossEntropyOptimizer ce(fast);
+  double bestAtStop = 0.0;
+  ce.setObserver([&](const planner::CrossEntropyIteration& it) {
+    if (it.statistics.iteration == 2) {
+      bestAtStop = it.best.cost;
+      fromObserver.request_stop();
+    }
+  });
+  const planner::CrossEntropyResult r2 =
+      ce.run(makeProblem(2, 3.0, twoWells), fromObserver.get_token());
+  EXPECT_EQ(r2.status, CrossEntropyStatus::Cancelled);
+  EXPECT_EQ(r2.iterations, 3);
+  EXPECT_EQ(r2.best.cost, bestAtStop);
+}
+
+TEST(CrossEntropy, ObserverProjectionAndPerThreadEvaluators) {
+  CrossEntropySettings s;
+  s.samples = 100;
+  s.maxIterations = 3;
+  s.klTolerance = 0.0;
+  s.threads = 3;
+  std::atomic<int> created{0};
+  CrossEntropyProblem p;
+  p.initialMean = VectorXd::Ones(10);
+  p.initialCovariance = MatrixXd::Identity(10, 10);
+  p.makeEvaluator = [&]() -> std::unique_ptr<planner::SampleEvaluator> {
+    return std::make_unique<CountingEvaluator>(&created);
+  };
+  int projected = 0;
+  p.project = [&](VectorXd& z, const VectorXd& componentMean) {
+    ++projected;
+    EXPECT_EQ(componentMean.size(), 10);
+    z.head(4).normalize();  // e.g. a quaternion block
+  };
+  int calls = 0;
+  CrossEntropyOptimizer ce(s);
+  ce.setObserver([&](const planner::CrossEntropyIteration& it) {
+    EXPECT_EQ(it.statistics.iteration, calls++);
+    ASSERT_EQ(it.samples.size(), 100u);
+    ASSERT_EQ(it.evaluations.size(), 100u);
+    ASSERT_EQ(it.elite.size(), 10u);
+    for (const VectorXd& z : it.samples) {
+      EXPECT_NEAR(z.head(4).norm(), 1.0, 1e-12);
+    }
+    for (std::size_t e = 1; e < it.elite.size(); ++e) {
+      EXPECT_LE(it.evaluations[it.elite[e - 1]].cost, it.evaluations[it.elite[e]].cost);
+    }
+    EXPECT_EQ(it.statistics.eliteThreshold, it.evaluations[it.elite.back()].cost);
+    EXPECT_LE(it.best.cost, it.evaluations[it.elite.front()].cost);
+    EXPECT_EQ(it.best.cost, quadratic10(it.bestZ).cost);
+    EXPECT_EQ(it.statistics.components, it.mixture.components());
+  });
+  const planner::CrossEntropyResult r = ce.run(p);
+  EXPECT_EQ(created.load(), 3);
+  EXPECT_EQ(calls, 3);
+  EXPECT_EQ(projected, 300);
+  EXPECT_EQ(r.status, CrossEntropyStatus::MaxIterations);
+}
+
+TEST(CrossEntropy, EvaluatorExceptionsPropagate) {
+  CrossEntropySettings s;
+  s.samples = 200;
+  s.threads = 3;
+  EXPECT_THROW(CrossEntropyOptimizer(s).run(makeProblem(2, 1.0,
+                                                        [](const VectorXd& z) -> Evaluation {
+                                                          if (z[0] > 1.5) {
+                                                            throw std::runtime_error("boom");
+                                                          }
+                                                          return {z[0], 0.0};
+                                                        })),
+               std::runtime_error);
+  // Non-finite costs rank last instead of poisoning the fit.
+  const planner::CrossEntropyResult r =
+      CrossEntropyOptimizer(s).run(makeProblem(2, 1.0, [](const VectorXd& z) {
+        return Evaluation{z[0] > 0 ? std::nan("") : z.squaredNorm(), 0.0};
+      }));
+  ASSERT_TRUE(r.feasible());
+  EXPECT_LE(r.bestZ[0], 0.0);
+}
+
+TEST(CrossEntropy, BadSettingsAndProblemsThrowNamingTheField) {
+  auto field = [](auto mutate) {
+    CrossEntropySettings s;
+    mutate(s);
+    return fieldOf([&] { CrossEntropyOptimizer ce(s); });
+  };
+  EXPECT_EQ(field([](auto& s) { s.samples = 1; }), "planner.samples");
+  EXPECT_EQ(field([](auto& s) { s.eliteFraction = 0.0; }), "planner.elite_fraction");
+  EXPECT_EQ(field([](auto& s) { s.eliteFraction = 1.5; }), "planner.elite_fraction");
+  EXPECT_EQ(field([](auto& s) { s.eliteFraction = std::nan(""); }), "planner.elite_fraction");
+  EXPECT_EQ(field([](auto& s) { s.maxIterations = 0; }), "planner.max_iterations");
+  EXPECT_EQ(field([](auto& s) { s.klTolerance = -1e-3; }), "planner.kl_tolerance");
+  EXPECT_EQ(field([](auto& s) { s.smoothing = 0.0; }), "planner.smoothing");
+  EXPECT_EQ(field([](auto& s) { s.smoothing = 1.1; }), "planner.smoothing");
+  EXPECT_EQ(field([](auto& s) { s.components = -1; }), "planner.components");
+  EXPECT_EQ(field([](auto& s) { s.components = 101; }), "planner.components");
+  EXPECT_EQ(field([](auto& s) { s.maxComponents = 0; }), "planner.max_components");
+  EXPECT_EQ(field([](auto& s) { s.minElite = 0; }), "planner.min_elite");
+  EXPECT_EQ(field([](auto& s) { s.minElite = 101; }), "planner.min_elite");
+  EXPECT_EQ(field([](auto& s) { s.threads = -2; }), "planner.threads");
+  EXPECT_EQ(field([](auto&) {}), "(no throw)");
+
+  const CrossEntropyOptimizer ce;
+  CrossEntropyProblem p = makeProblem(2, 1.0, twoWells);
+  p.initialMean = VectorXd();
+  EXPECT_EQ(fieldOf([&] { ce.run(p); }), "problem.initial_mean");
+  p = makeProblem(2, 1.0, twoWells);
+  p.initialCovariance(0, 1) = p.initialCovariance(1, 0) = 2.0;  // indefinite
+  EXPECT_EQ(fieldOf([&] { ce.run(p); }), "problem.initial_covariance");
+  p = makeProblem(2, 1.0, twoWells);
+  p.makeEvaluator = nullptr;
+  EXPECT_EQ(fieldOf([&] { ce.run(p); }), "problem.make_evaluator");
+  p.makeEvaluator = [] { return std::unique_ptr<planner::SampleEvaluator>(); };
+  EXPECT_EQ(fieldOf([&] { ce.run(p); }), "problem.make_evaluator");
+}

@@ -1,0 +1,102 @@
+#include <gtest/gtest.h>
+
+#include <numbers>
+#include <sstream>
+
+#include "planner/errors.hpp"
+#include "planner/export.hpp"
+#include "planner/so3.hpp"
+
+namespace cp = cubeplan::planner;
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+namespace {
+
+struct Example {
+  std::unique_ptr<cp::TrajectoryGenerator> gen;
+  cp::Motion motion;
+};
+
+Example example(const cp::ThrusterLayout& layout) {
+  cp::BoundaryConditions bc;
+  bc.goalPosition = Vector3d(1.0, 0.0, 0.0);
+  cp::GeneratorOptions opt;
+  opt.waypoints = 4;
+  Example e;
+  e.gen = std::make_unique<cp::TrajectoryGenerator>(cp::Vehicle{}, cp::Environment::hcw(), layout,
+                                                    bc, opt);
+  Eigen::Matrix3Xd wp(3, 4);
+  std::vector<Matrix3d> att(4, Matrix3d::Identity());
+  for (int i = 0; i < 4; ++i) {
+    const double f = (i + 1) / 5.0;
+    wp.col(i) = Vector3d(f * f * (3 - 2 * f), 0.0, 0.2 * std::sin(std::numbers::pi * f));
+  }
+  cp::SampledTrajectory traj;
+  e.gen->generate(wp, att, e.motion, traj);
+  return e;
+}
+
+std::vector<std::vector<double>> rows(const std::string& csv) {
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::vector<double>> out;
+  while (std::getline(in, line)) {
+    std::vector<double> r;
+    std::istringstream ls(line);
+    std::string cell;
+    while (std::getline(ls, cell, ','))
+      r.push_back(std::stod(cell));
+    out.push_back(r);
+  }
+  return out;
+}
+
+}  // namespace
+
+// The exported command sequence, executed as an actuator would (each row held until the
+// next), from the first trajectory row, reaches the goal: within 1 cm and 1 mm/s.
+TEST(Export, ZeroOrderHoldCommandsReachTheGoalOpenLoop) {
+  for (const auto& layout : {cp::ThrusterLayout::acsPlusZ(), cp::ThrusterLayout::t10()}) {
+    const Example e = example(layout);
+    const std::string traj = cp::trajectoryCsv(*e.gen, e.motion, 10.0);
+    const std::string cmds = cp::commandsCsv(*e.gen, e.motion, 10.0);
+    const auto tr = rows(traj);
+    ASSERT_EQ(tr.size(), 3001u);
+    EXPECT_DOUBLE_EQ(tr.back()[0], 300.0);
+    cp::State s;
+    s.x = Vector3d(tr[0][1], tr[0][2], tr[0][3]);
+    s.v = Vector3d(tr[0][4], tr[0][5], tr[0][6]);
+    s.R = cp::so3::fromQuaternion(Eigen::Quaterniond(tr[0][7], tr[0][8], tr[0][9], tr[0][10]));
+    s.w = Vector3d(tr[0][11], tr[0][12], tr[0][13]);
+    const cp::CommandSequence seq = cp::parseCommandsCsv(cmds);
+    ASSERT_EQ(seq.t.size(), 3001u);
+    const cp::Integrator integ(cp::Vehicle{}, cp::Environment::hcw());
+    // Integrate interval by interval so no RK4 step straddles a command change.
+    for (std::size_t k = 0; k + 1 < seq.t.size(); ++k) {
+      const cp::Wrench w = seq.wrench[k];
+      s = integ.integrate(s, seq.t[k], seq.t[k + 1], 0.05,
+                          [&](double, const cp::State&) { return w; });
+    }
+    EXPECT_LT((s.x - Vector3d(1, 0, 0)).norm(), 0.01) << layout.name();
+    EXPECT_LT(s.v.norm(), 1e-3) << layout.name();
+    // Header: force, torque, then one column per actuator.
+    const std::string header = cmds.substr(0, cmds.find('\n'));
+    EXPECT_EQ(header.rfind("t,force_x,force_y,force_z,torque_x,torque_y,torque_z,", 0), 0u);
+    for (const std::string& name : layout.actuatorNames()) {
+      EXPECT_NE(header.find(name), std::string::npos);
+    }
+  }
+}
+
+TEST(Export, MalformedCommandFilesNameTheLine) {
+  try {
+    cp::parseCommandsCsv("t,force_x,force_y,force_z,torque_x,torque_y,torque_z\n0,1,2\n");
+    FAIL();
+  } catch (const cp::InvalidInput& e) {
+    EXPECT_EQ(e.field(), "commands.csv");
+    EXPECT_NE(std::string(e.what()).find("line 2"), std::string::npos);
+  }
+  EXPECT_THROW(cp::parseCommandsCsv("time,a\n"), cp::InvalidInput);
+}
