@@ -8,25 +8,35 @@
 #include <string>
 #include <vector>
 
+#include "app/plan_command.hpp"
 #include "planner/errors.hpp"
 #include "planner/inversion.hpp"
 #include "planner/metrics.hpp"
 #include "planner/so3.hpp"
 #include "planner/verification.hpp"
+#include "scene/atomic_file.hpp"
+#include "scene/mesh.hpp"
+#include "scene/scenario.hpp"
 
 namespace cp = cubeplan::planner;
 
 namespace {
 
-// Exit codes (documented in --help and the README).
-constexpr int kExitOk = 0;
-constexpr int kExitUsage = 2;
-constexpr int kExitInvalidInput = 3;
-constexpr int kExitCheckFailed = 4;
+using namespace cubeplan::app;  // exit codes, in this translation unit only
 
 const char* kUsage = R"(usage: cubeplan-cli <command> [options]
 
 Commands:
+  plan SCENARIO --out DIR [--seed S] [--threads N] [--samples N] [--iterations N]
+            [--rate HZ]
+            Plan the scenario (a JSON file, or the name of a built-in scenario; see
+            `list`) with the cross-entropy optimizer, printing one line per
+            iteration. Writes DIR/plan.json, DIR/trajectory.csv and
+            DIR/commands.csv (at HZ, default 10) atomically. Ctrl-C stops the
+            optimizer and keeps the best plan found so far.
+  validate SCENARIO
+            Load and check a scenario (and its meshes) without planning.
+  list      List the built-in scenarios.
   verify    Generate the built-in example trajectory for each thruster system,
             compute its controls by inversion, execute them open loop with the
             equations of motion and report the metrics and the tracking error.
@@ -40,8 +50,10 @@ Options:
   --help      show this help
   --version   show the version
 
-Exit codes: 0 success; 2 bad command line; 3 invalid input; 4 a plan failed its
-open-loop check (error above 1 mm or 0.1 deg) or violates a bound.
+Exit codes: 0 success; 2 bad command line; 3 invalid input (scenario, mesh,
+option value, start or goal inside an obstacle); 4 verify: a plan failed its
+open-loop check or violates a bound; 5 no feasible plan; 6 cancelled (the best
+plan so far is written when one exists).
 )";
 
 struct VerifyOptions {
@@ -196,10 +208,74 @@ int main(int argc, char** argv) {
       }
       return verify(o);
     }
+    if (args[0] == "list") {
+      return runList();
+    }
+    if (args[0] == "validate") {
+      if (args.size() != 2) {
+        std::fputs("usage: cubeplan-cli validate SCENARIO\n", stderr);
+        return kExitUsage;
+      }
+      return runValidate(args[1]);
+    }
+    if (args[0] == "plan") {
+      PlanOptions o;
+      for (std::size_t i = 1; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        auto value = [&]() -> const char* {
+          if (i + 1 >= args.size()) {
+            throw cp::InvalidInput(a, "needs a value");
+          }
+          return args[++i].c_str();
+        };
+        auto integer = [&](const char* name) {
+          const double v = parseNumber(value(), name);
+          if (v != std::floor(v) || v < 0 || v > 1e15) {
+            throw cp::InvalidInput(name, "must be a non-negative integer");
+          }
+          return v;
+        };
+        if (a == "--out") {
+          o.outDir = value();
+        } else if (a == "--seed") {
+          o.seed = static_cast<std::uint64_t>(integer("--seed"));
+        } else if (a == "--threads") {
+          o.threads = static_cast<int>(integer("--threads"));
+        } else if (a == "--samples") {
+          o.samples = static_cast<int>(integer("--samples"));
+        } else if (a == "--iterations") {
+          o.iterations = static_cast<int>(integer("--iterations"));
+        } else if (a == "--rate") {
+          o.rate = parseNumber(value(), "--rate");
+        } else if (!a.empty() && a[0] == '-') {
+          std::fprintf(stderr, "cubeplan-cli plan: unknown option '%s'\n", a.c_str());
+          return kExitUsage;
+        } else if (o.scenario.empty()) {
+          o.scenario = a;
+        } else {
+          std::fprintf(stderr, "cubeplan-cli plan: more than one scenario given\n");
+          return kExitUsage;
+        }
+      }
+      if (o.scenario.empty() || o.outDir.empty()) {
+        std::fputs("usage: cubeplan-cli plan SCENARIO --out DIR [options] (see --help)\n", stderr);
+        return kExitUsage;
+      }
+      return runPlan(o);
+    }
     std::fprintf(stderr, "cubeplan-cli: unknown command '%s' (see --help)\n", args[0].c_str());
     return kExitUsage;
   } catch (const cp::InvalidInput& e) {
     std::fprintf(stderr, "cubeplan-cli: invalid input: %s\n", e.what());
+    return kExitInvalidInput;
+  } catch (const cubeplan::scene::ScenarioError& e) {
+    std::fprintf(stderr, "cubeplan-cli: invalid scenario: %s\n", e.what());
+    return kExitInvalidInput;
+  } catch (const cubeplan::scene::MeshError& e) {
+    std::fprintf(stderr, "cubeplan-cli: invalid mesh: %s\n", e.what());
+    return kExitInvalidInput;
+  } catch (const cubeplan::scene::FileWriteError& e) {
+    std::fprintf(stderr, "cubeplan-cli: cannot write: %s\n", e.what());
     return kExitInvalidInput;
   }
 }

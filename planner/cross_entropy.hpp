@@ -56,7 +56,7 @@ struct CrossEntropySettings {
   int components = 1;          ///< K ≥ 1 fixed, or 0 = adaptive (Figueiredo–Jain)
   int maxComponents = 4;       ///< K_max for the adaptive choice (≥ 1)
   int minElite = 10;           ///< 1 ≤ minElite ≤ ⌈ρN⌉: fewer feasible → fallback
-  std::uint64_t seed = 21;      ///< the one generator's seed; any value is valid
+  std::uint64_t seed = 1;      ///< the one generator's seed; any value is valid
   int threads = 0;             ///< worker threads (0 = hardware_concurrency), ≤ 1024
 
   /// ⌈ρN⌉ (at least 1, at most N).

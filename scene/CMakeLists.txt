@@ -8,3 +8,5 @@ add_library(cubeplan::scene ALIAS cubeplan_scene)
 target_include_directories(cubeplan_scene PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(cubeplan_scene PUBLIC cubeplan::planner fcl assimp::assimp
                       nlohmann_json::nlohmann_json PRIVATE cubeplan_warnings)
+target_compile_definitions(cubeplan_scene PRIVATE
+                           CUBEPLAN_SOURCE_RESOURCES="${PROJECT_SOURCE_DIR}/resources")

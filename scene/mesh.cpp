@@ -1,5 +1,7 @@
 #include "scene/mesh.hpp"
 
+#include "scene/atomic_file.hpp"
+
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <algorithm>
@@ -90,15 +92,6 @@ void putU32(std::string& out, std::uint32_t v) {
 }
 void putF32(std::string& out, double v) {
   putU32(out, std::bit_cast<std::uint32_t>(static_cast<float>(v)));
-}
-
-std::string uniqueSuffix() {
-  static std::atomic<unsigned long long> counter{0};
-  std::random_device rd;
-  std::ostringstream s;
-  s << ".tmp-" << std::hex << rd() << '-'
-    << std::hash<std::thread::id>{}(std::this_thread::get_id()) << '-' << counter.fetch_add(1);
-  return s.str();
 }
 
 }  // namespace
@@ -305,26 +298,10 @@ void writeBinaryStl(const TriangleMesh& mesh, const std::string& path) {
     data.push_back('\0');
   }
 
-  const std::string tmp = path + uniqueSuffix();
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) {
-      throw MeshError(path, "cannot create temporary file " + tmp);
-    }
-    f.write(data.data(), static_cast<std::streamsize>(data.size()));
-    f.close();
-    if (!f) {
-      std::error_code ignored;
-      std::filesystem::remove(tmp, ignored);
-      throw MeshError(path, "cannot write temporary file " + tmp);
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw MeshError(path, "cannot rename temporary file into place: " + ec.message());
+  try {
+    writeFileAtomically(path, std::string_view(data.data(), data.size()));
+  } catch (const FileWriteError& e) {
+    throw MeshError(path, std::string(e.what()).substr(path.size() + 2));
   }
 }
 

@@ -31,3 +31,41 @@ set_tests_properties(cli.unknown_system_message PROPERTIES
 add_test(NAME cli.nan_horizon_message COMMAND cubeplan-cli verify --horizon nan)
 set_tests_properties(cli.nan_horizon_message PROPERTIES
                      PASS_REGULAR_EXPRESSION "invalid input: horizon: must be a finite number")
+
+# cli_case(NAME REGEX ARGS...): runs cubeplan-cli ARGS and expects REGEX in its output.
+function(cli_case name regex)
+  add_test(NAME cli.${name} COMMAND cubeplan-cli ${ARGN})
+  set_tests_properties(cli.${name} PROPERTIES PASS_REGULAR_EXPRESSION "${regex}")
+endfunction()
+# cli_exit(NAME CODE ARGS...): expects exit code CODE (via cmake -E, which reports it).
+function(cli_exit name code)
+  add_test(NAME cli.${name}.exit_code
+           COMMAND ${CMAKE_COMMAND} -DCMD=$<TARGET_FILE:cubeplan-cli> -DEXPECT=${code}
+                   "-DARGS=${ARGN}" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+endfunction()
+
+set(bad ${CMAKE_CURRENT_SOURCE_DIR}/data/scenarios)
+set(out ${CMAKE_CURRENT_BINARY_DIR}/cli-out)
+cli_case(list "reconfiguration-acsz" list)
+cli_case(validate_builtin "reconfiguration-acsz: valid \\(5 obstacles" validate reconfiguration-acsz)
+cli_case(plan_reconfiguration_acsz "planned after 6 iterations.*wrote" plan reconfiguration-acsz
+         --out ${out}/acsz --samples 300 --iterations 6 --seed 3)
+cli_case(plan_crater_t10 "planned after 6 iterations.*wrote" plan crater-t10
+         --out ${out}/crater-t10 --samples 300 --iterations 6 --seed 3)
+cli_case(plan_vacco_is_refused "vehicle.thrusters: layout 'VACCO' is neither fully actuated"
+         plan reconfiguration-vacco --out ${out}/vacco --samples 50 --iterations 1)
+cli_case(malformed_json "malformed.json:4:38: invalid JSON" plan ${bad}/malformed.json --out ${out}/x)
+cli_case(missing_field "missing-goal.json: goal: required field is missing"
+         plan ${bad}/missing-goal.json --out ${out}/x)
+cli_case(nan_value "nan-mass.json: vehicle.mass: expected a number, found string \"nan\""
+         plan ${bad}/nan-mass.json --out ${out}/x)
+cli_case(corrupt_mesh "corrupt-mesh.json: obstacles\\[0\\].mesh: .*Spider_binary_truncated.stl"
+         plan ${bad}/corrupt-mesh.json --out ${out}/x)
+cli_case(start_inside_obstacle "start.position: the vehicle at the start intersects an obstacle"
+         plan ${bad}/start-inside.json --out ${out}/x)
+cli_case(unreachable_goal "goal.position: .*the goal is unreachable"
+         plan ${bad}/goal-inside.json --out ${out}/x)
+cli_exit(plan_ok 0 plan reconfiguration-t10 --out ${out}/t10 --samples 200 --iterations 4)
+cli_exit(malformed_json 3 plan ${bad}/malformed.json --out ${out}/x)
+cli_exit(start_inside_obstacle 3 plan ${bad}/start-inside.json --out ${out}/x)
+cli_exit(unknown_option 2 plan reconfiguration-t10 --out ${out}/x --bogus)

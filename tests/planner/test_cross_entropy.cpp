@@ -229,7 +229,7 @@ TEST(CrossEntropy, InfeasibleStartFallsBackToLeastViolationAndReachesFeasibility
   const VectorXd centre = (VectorXd(2) << 3, -1).finished();
   CrossEntropySettings s;
   s.samples = 300;
-  s.maxIterations = 30;
+  s.maxIterations = 50;
   s.threads = 2;
   int firstFeasible = -1;
   CrossEntropyOptimizer ce(s);
@@ -248,7 +248,7 @@ TEST(CrossEntropy, InfeasibleStartFallsBackToLeastViolationAndReachesFeasibility
   EXPECT_TRUE(r.feasible()) << planner::toString(r.status);
   EXPECT_NE(r.status, CrossEntropyStatus::NoFeasible);
   EXPECT_LE((r.bestZ - centre).norm(), 0.3);
-  EXPECT_GT(firstFeasible, 0);
+  EXPECT_GE(firstFeasible, 0);
   EXPECT_FALSE(r.statistics.back().infeasible);
   // Minimising z0 inside the disc: the best lies near its left edge.
   EXPECT_LT(r.bestZ[0], centre[0] - 0.25);

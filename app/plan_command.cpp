@@ -1,0 +1,200 @@
+// `cubeplan-cli plan`, `validate` and `list`: scenario files in, plan files out.
+#include "app/plan_command.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stop_token>
+#include <thread>
+
+#include "planner/errors.hpp"
+#include "planner/export.hpp"
+#include "planner/planning.hpp"
+#include "scene/atomic_file.hpp"
+#include "scene/mesh.hpp"
+#include "scene/problem.hpp"
+#include "scene/scenario.hpp"
+
+namespace cubeplan::app {
+
+namespace {
+
+std::atomic<bool> gInterrupted{false};
+
+extern "C" void onSigint(int) {
+  gInterrupted.store(true);
+}
+
+scene::LoadResult loadScenarioOrBuiltin(const std::string& what) {
+  const auto names = scene::builtinScenarioNames();
+  if (!std::filesystem::exists(what) &&
+      std::find(names.begin(), names.end(), what) != names.end()) {
+    return scene::loadBuiltinScenario(what);
+  }
+  return scene::loadScenario(what);
+}
+
+nlohmann::ordered_json vec(const Eigen::Vector3d& v) {
+  return {v.x(), v.y(), v.z()};
+}
+
+}  // namespace
+
+int runList() {
+  for (const std::string& name : scene::builtinScenarioNames()) {
+    const scene::LoadResult r = scene::loadBuiltinScenario(name);
+    std::printf("%-24s %s\n", name.c_str(), r.scenario.description.c_str());
+  }
+  return kExitOk;
+}
+
+int runValidate(const std::string& path) {
+  const scene::LoadResult r = loadScenarioOrBuiltin(path);
+  for (const std::string& w : r.warnings) {
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
+  }
+  const scene::ScenarioProblem sp = scene::makePlanningProblem(r.scenario);
+  for (const std::string& w : sp.warnings) {
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
+  }
+  sp.problem.validate();
+  std::printf("%s: valid (%zu obstacles, %s, %s environment)\n", path.c_str(),
+              r.scenario.obstacles.size(), sp.problem.layout.name().c_str(),
+              sp.problem.environment.modelName());
+  return kExitOk;
+}
+
+int runPlan(const PlanOptions& o) {
+  scene::LoadResult loaded = loadScenarioOrBuiltin(o.scenario);
+  scene::Scenario& s = loaded.scenario;
+  for (const std::string& w : loaded.warnings) {
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
+  }
+  if (o.seed)
+    s.planner.seed = *o.seed;
+  if (o.threads)
+    s.planner.threads = *o.threads;
+  if (o.samples)
+    s.planner.samples = *o.samples;
+  if (o.iterations)
+    s.planner.iterations = *o.iterations;
+  scene::ScenarioProblem sp = scene::makePlanningProblem(s);
+  for (const std::string& w : sp.warnings) {
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
+  }
+
+  std::printf("planning %s: %s, %s, T = %g s, m = %d, N = %d\n", s.name.c_str(),
+              sp.problem.layout.name().c_str(), sp.problem.environment.modelName(),
+              sp.problem.generator.horizon, sp.problem.generator.waypoints,
+              sp.problem.optimizer.samples);
+  std::printf("%5s %14s %14s %9s %9s\n", "iter", "best cost", "elite <=", "feasible", "time [s]");
+  std::fflush(stdout);
+
+  std::stop_source stop;
+  gInterrupted.store(false);
+  auto previous = std::signal(SIGINT, onSigint);
+  std::jthread watcher([&stop](std::stop_token done) {
+    while (!done.stop_requested()) {
+      if (gInterrupted.load()) {
+        stop.request_stop();
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  const planner::Plan plan = planner::plan(
+      sp.problem,
+      [](const planner::CrossEntropyIteration& it) {
+        const auto& st = it.statistics;
+        std::printf("%5d %14.6g %14.6g %8.1f%% %9.2f\n", st.iteration + 1, st.bestCost,
+                    st.eliteThreshold, 100.0 * st.feasibleFraction, st.elapsedSeconds);
+        std::fflush(stdout);
+      },
+      stop.get_token());
+  watcher.request_stop();
+  watcher.join();
+  std::signal(SIGINT, previous);
+
+  if (plan.waypoints.cols() == 0) {
+    std::fprintf(stderr, "no feasible plan%s: no sample met every constraint\n",
+                 plan.status == planner::PlanStatus::Cancelled ? " (cancelled)" : "");
+    return plan.status == planner::PlanStatus::Cancelled ? kExitCancelled : kExitNoFeasiblePlan;
+  }
+
+  // Everything is computed in memory first; files are written atomically afterwards.
+  nlohmann::ordered_json j;
+  j["cubeplan_plan"] = 1;
+  j["status"] = planner::toString(plan.status);
+  j["scenario"] = scene::toJsonValue(s, o.outDir);
+  const planner::Metrics& m = plan.metrics;
+  j["metrics"] = {
+      {"delta_v", m.deltaV},
+      {"angular_momentum_change", m.angularMomentumChange},
+      {"fuel", m.fuel},
+      {"duration", m.duration},
+      {"min_clearance", std::isfinite(plan.minClearance) ? nlohmann::ordered_json(plan.minClearance)
+                                                         : nlohmann::ordered_json(nullptr)},
+      {"peak_thrust", m.peakThrust},
+      {"peak_torque", m.peakTorque},
+      {"peak_rate", m.peakRate},
+      {"peak_speed", m.peakSpeed},
+      {"cost", plan.cost},
+      {"within_bounds", m.withinBounds()}};
+  const planner::TrajectoryPoint first = plan.trajectory.points.front();
+  j["initial_state"] = {
+      {"position", vec(first.state.x)},
+      {"velocity", vec(first.state.v)},
+      {"orientation",
+       {Eigen::Quaterniond(first.state.R).w(), Eigen::Quaterniond(first.state.R).x(),
+        Eigen::Quaterniond(first.state.R).y(), Eigen::Quaterniond(first.state.R).z()}},
+      {"angular_velocity", vec(first.state.w)}};
+  nlohmann::ordered_json wps = nlohmann::ordered_json::array();
+  for (int i = 0; i < plan.waypoints.cols(); ++i) {
+    const Eigen::Quaterniond q(plan.waypointAttitudes[i]);
+    wps.push_back(
+        {{"position", vec(plan.waypoints.col(i))}, {"orientation", {q.w(), q.x(), q.y(), q.z()}}});
+  }
+  j["waypoints"] = wps;
+  nlohmann::ordered_json iters = nlohmann::ordered_json::array();
+  for (const planner::CrossEntropyStatistics& st : plan.iterations) {
+    iters.push_back({{"iteration", st.iteration + 1},
+                     {"best_cost", st.bestCost},
+                     {"elite_threshold", st.eliteThreshold},
+                     {"feasible_fraction", st.feasibleFraction},
+                     {"components", st.components},
+                     {"kl_divergence", st.klDivergence},
+                     {"elapsed_seconds", st.elapsedSeconds}});
+  }
+  j["iterations"] = iters;
+  const std::string planJson = j.dump(2) + "\n";
+  const std::string traj = planner::trajectoryCsv(*plan.generator, plan.motion, o.rate);
+  const std::string cmds = planner::commandsCsv(*plan.generator, plan.motion, o.rate);
+
+  std::filesystem::create_directories(o.outDir);
+  scene::writeFileAtomically((std::filesystem::path(o.outDir) / "plan.json").string(), planJson);
+  scene::writeFileAtomically((std::filesystem::path(o.outDir) / "trajectory.csv").string(), traj);
+  scene::writeFileAtomically((std::filesystem::path(o.outDir) / "commands.csv").string(), cmds);
+
+  std::printf("\n%s after %zu iterations: cost %.6g\n", planner::toString(plan.status),
+              plan.iterations.size(), plan.cost);
+  std::printf("  delta-V %.4f m/s (paper, ACS+Z reconfiguration: 0.089)\n", m.deltaV);
+  std::printf("  angular momentum change %.4f N m s (paper: 0.035)\n", m.angularMomentumChange);
+  std::printf("  fuel %.4f N s, duration %.1f s, min clearance %.3f m, peak rate %.3f rad/s\n",
+              m.fuel, m.duration, plan.minClearance, m.peakRate);
+  std::printf("wrote %s/{plan.json,trajectory.csv,commands.csv}\n", o.outDir.c_str());
+  switch (plan.status) {
+    case planner::PlanStatus::Planned:
+      return kExitOk;
+    case planner::PlanStatus::Cancelled:
+      return kExitCancelled;
+    case planner::PlanStatus::NoFeasiblePlan:
+      break;
+  }
+  return kExitNoFeasiblePlan;
+}
+
+}  // namespace cubeplan::app

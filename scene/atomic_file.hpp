@@ -1,0 +1,28 @@
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace cubeplan::scene {
+
+/// A file could not be written; the message starts with the target path. The previous
+/// content of the target, if any, is untouched.
+class FileWriteError : public std::runtime_error {
+ public:
+  FileWriteError(const std::string& path, const std::string& problem)
+      : std::runtime_error(path + ": " + problem), path_(path) {}
+  const std::string& path() const noexcept { return path_; }
+
+ private:
+  std::string path_;
+};
+
+/// Writes `contents` to `path` atomically: a temporary file in the same directory is
+/// written, flushed to disk and renamed over the target (keeping the target's
+/// permissions), then the directory is synced. On any error the temporary file is
+/// removed and FileWriteError is thrown: readers see the old file or the new one, never
+/// a partial one.
+void writeFileAtomically(const std::string& path, std::string_view contents);
+
+}  // namespace cubeplan::scene

@@ -1,0 +1,79 @@
+#include "scene/problem.hpp"
+
+#include <algorithm>
+
+namespace cubeplan::scene {
+
+namespace {
+
+planner::ConeConstraint cone(const ConeSpec& c) {
+  planner::ConeConstraint out;
+  out.axis = c.axis.normalized();
+  out.halfAngle = c.halfAngle;
+  out.sensor = c.sensor.normalized();
+  return out;
+}
+
+}  // namespace
+
+ScenarioProblem makePlanningProblem(const Scenario& s) {
+  if (s.horizon.free) {
+    throw ScenarioError(s.sourcePath, "horizon.free",
+                        "this version plans over a fixed horizon only; give horizon.duration");
+  }
+  ScenarioProblem out;
+  planner::PlanningProblem& p = out.problem;
+  p.vehicle = s.vehicle.body;
+  p.layout = s.vehicle.layout();
+  p.environment = s.environment;
+  p.boundary.start = s.start;
+  p.boundary.goalPosition = s.goal.position;
+  p.boundary.goalVelocity = s.goal.velocity;
+  p.boundary.goalRate = s.goal.angularVelocity;
+  p.goalAttitudeFree = !s.goal.orientation.has_value();
+  p.boundary.goalAttitude =
+      s.goal.orientation ? s.goal.orientation->normalized().toRotationMatrix() : s.start.R;
+  p.generator.horizon = s.horizon.duration;
+  p.generator.waypoints = s.planner.waypoints;
+  p.generator.controlStep = s.planner.controlStep;
+  p.constraints.maxSpeed = s.constraints.maxSpeed;
+  if (s.constraints.maxRate) {
+    p.constraints.maxRate = *s.constraints.maxRate;
+  }
+  p.constraints.clearance = s.constraints.clearance;
+  if (s.constraints.fieldOfView) {
+    p.constraints.fieldOfView = cone(*s.constraints.fieldOfView);
+  }
+  if (s.constraints.sunKeepOut) {
+    p.constraints.keepOut = cone(*s.constraints.sunKeepOut);
+  }
+  switch (s.cost.model) {
+    case CostModel::ThrustTorque:
+      p.cost = planner::CostModel::ThrustTorque;
+      break;
+    case CostModel::Fuel:
+      p.cost = planner::CostModel::Fuel;
+      break;
+    case CostModel::TimeFuel:
+      p.cost = planner::CostModel::TimeFuel;
+      break;
+  }
+  p.lambda = s.cost.lambda;
+  p.optimizer.samples = s.planner.samples;
+  p.optimizer.eliteFraction = s.planner.eliteFraction;
+  p.optimizer.maxIterations = s.planner.iterations;
+  p.optimizer.klTolerance = s.planner.klTolerance;
+  p.optimizer.smoothing = s.planner.smoothing;
+  p.optimizer.components = s.planner.components;
+  p.optimizer.maxComponents = s.planner.maxComponents;
+  p.optimizer.seed = s.planner.seed;
+  p.optimizer.threads = s.planner.threads;
+  p.optimizer.minElite = std::min(p.optimizer.minElite, p.optimizer.eliteSize());
+  if (!s.obstacles.empty()) {
+    out.world = std::make_shared<const CollisionWorld>(buildCollisionWorld(s, &out.warnings));
+    p.collision = out.world;
+  }
+  return out;
+}
+
+}  // namespace cubeplan::scene
