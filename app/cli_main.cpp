@@ -72,6 +72,33 @@ double parseNumber(const char* text, const char* option) {
   return v;
 }
 
+// Walks the options of a subcommand: `value()` takes the argument after the current
+// option, naming the option in the error when there is none.
+struct OptionCursor {
+  const std::vector<std::string>& args;
+  std::size_t i = 1;
+  bool done() const { return i >= args.size(); }
+  const std::string& current() const { return args[i]; }
+  const char* value() {
+    if (i + 1 >= args.size()) {
+      throw cp::InvalidInput(args[i], "needs a value");
+    }
+    return args[++i].c_str();
+  }
+  double number() {
+    const std::string name = args[i];
+    return parseNumber(value(), name.c_str());
+  }
+  double integer() {
+    const std::string name = args[i];
+    const double v = parseNumber(value(), name.c_str());
+    if (v != std::floor(v) || v < 0 || v > 1e15) {
+      throw cp::InvalidInput(name, "must be a non-negative integer");
+    }
+    return v;
+  }
+};
+
 // The built-in example: a 1 m reconfiguration in the HCW frame, at rest at both ends,
 // through waypoints that arc 0.2 m around the straight line (where the larger
 // spacecraft sits in the planner's scenario) with a quarter turn about z on the way.
@@ -182,25 +209,16 @@ int main(int argc, char** argv) {
   try {
     if (args[0] == "verify") {
       VerifyOptions o;
-      for (std::size_t i = 1; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&]() -> const char* {
-          if (i + 1 >= args.size()) {
-            throw cp::InvalidInput(a, "needs a value");
-          }
-          return args[++i].c_str();
-        };
+      for (OptionCursor c{args}; !c.done(); ++c.i) {
+        const std::string& a = c.current();
         if (a == "--system") {
-          o.system = value();
+          o.system = c.value();
         } else if (a == "--horizon") {
-          o.horizon = parseNumber(value(), "--horizon");
+          o.horizon = c.number();
         } else if (a == "--waypoints") {
-          const double w = parseNumber(value(), "--waypoints");
-          if (w != std::floor(w))
-            throw cp::InvalidInput("--waypoints", "must be an integer");
-          o.waypoints = static_cast<int>(w);
+          o.waypoints = static_cast<int>(c.integer());
         } else if (a == "--step") {
-          o.step = parseNumber(value(), "--step");
+          o.step = c.number();
         } else {
           std::fprintf(stderr, "cubeplan-cli verify: unknown option '%s'\n", a.c_str());
           return kExitUsage;
@@ -220,33 +238,20 @@ int main(int argc, char** argv) {
     }
     if (args[0] == "plan") {
       PlanOptions o;
-      for (std::size_t i = 1; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&]() -> const char* {
-          if (i + 1 >= args.size()) {
-            throw cp::InvalidInput(a, "needs a value");
-          }
-          return args[++i].c_str();
-        };
-        auto integer = [&](const char* name) {
-          const double v = parseNumber(value(), name);
-          if (v != std::floor(v) || v < 0 || v > 1e15) {
-            throw cp::InvalidInput(name, "must be a non-negative integer");
-          }
-          return v;
-        };
+      for (OptionCursor c{args}; !c.done(); ++c.i) {
+        const std::string& a = c.current();
         if (a == "--out") {
-          o.outDir = value();
+          o.outDir = c.value();
         } else if (a == "--seed") {
-          o.seed = static_cast<std::uint64_t>(integer("--seed"));
+          o.seed = static_cast<std::uint64_t>(c.integer());
         } else if (a == "--threads") {
-          o.threads = static_cast<int>(integer("--threads"));
+          o.threads = static_cast<int>(c.integer());
         } else if (a == "--samples") {
-          o.samples = static_cast<int>(integer("--samples"));
+          o.samples = static_cast<int>(c.integer());
         } else if (a == "--iterations") {
-          o.iterations = static_cast<int>(integer("--iterations"));
+          o.iterations = static_cast<int>(c.integer());
         } else if (a == "--rate") {
-          o.rate = parseNumber(value(), "--rate");
+          o.rate = c.number();
         } else if (!a.empty() && a[0] == '-') {
           std::fprintf(stderr, "cubeplan-cli plan: unknown option '%s'\n", a.c_str());
           return kExitUsage;
