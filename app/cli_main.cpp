@@ -37,6 +37,11 @@ Commands:
   validate SCENARIO
             Load and check a scenario (and its meshes) without planning.
   list      List the built-in scenarios.
+  replay DIR
+            Execute DIR/commands.csv open loop (each row held until the next) from
+            the first row of DIR/trajectory.csv with the scenario's equations of
+            motion, and report how far from the goal it ends (exit 4 if outside
+            the goal tolerances).
   verify    Generate the built-in example trajectory for each thruster system,
             compute its controls by inversion, execute them open loop with the
             equations of motion and report the metrics and the tracking error.
@@ -51,8 +56,8 @@ Options:
   --version   show the version
 
 Exit codes: 0 success; 2 bad command line; 3 invalid input (scenario, mesh,
-option value, start or goal inside an obstacle); 4 verify: a plan failed its
-open-loop check or violates a bound; 5 no feasible plan; 6 cancelled (the best
+option value, start or goal inside an obstacle); 4 verify or replay: a plan failed
+its open-loop check, violates a bound or misses the goal; 5 no feasible plan; 6 cancelled (the best
 plan so far is written when one exists).
 )";
 
@@ -225,6 +230,13 @@ int main(int argc, char** argv) {
         }
       }
       return verify(o);
+    }
+    if (args[0] == "replay") {
+      if (args.size() != 2) {
+        std::fputs("usage: cubeplan-cli replay DIR\n", stderr);
+        return kExitUsage;
+      }
+      return runReplay(args[1]);
     }
     if (args[0] == "list") {
       return runList();

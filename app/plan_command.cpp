@@ -8,12 +8,15 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <stop_token>
 #include <thread>
 
+#include "planner/dynamics.hpp"
 #include "planner/errors.hpp"
 #include "planner/export.hpp"
 #include "planner/planning.hpp"
+#include "planner/so3.hpp"
 #include "scene/atomic_file.hpp"
 #include "scene/mesh.hpp"
 #include "scene/problem.hpp"
@@ -195,6 +198,69 @@ int runPlan(const PlanOptions& o) {
       break;
   }
   return kExitNoFeasiblePlan;
+}
+
+namespace {
+
+std::string readText(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw planner::InvalidInput(path.string(), "cannot be opened");
+  }
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+int runReplay(const std::string& dir) {
+  const std::filesystem::path d(dir);
+  const nlohmann::json plan = nlohmann::json::parse(readText(d / "plan.json"), nullptr, false);
+  if (plan.is_discarded() || !plan.contains("scenario")) {
+    throw planner::InvalidInput((d / "plan.json").string(), "is not a CubePlan plan file");
+  }
+  const scene::LoadResult loaded =
+      scene::parseScenario(plan["scenario"].dump(), (d / "plan.json").string(), d.string());
+  const scene::Scenario& s = loaded.scenario;
+  // First trajectory row: the state the plan starts from.
+  std::istringstream traj(readText(d / "trajectory.csv"));
+  std::string line;
+  std::getline(traj, line);
+  if (!std::getline(traj, line)) {
+    throw planner::InvalidInput((d / "trajectory.csv").string(), "has no data row");
+  }
+  double v[14];
+  const char* p = line.c_str();
+  for (double& x : v) {
+    char* end = nullptr;
+    x = std::strtod(p, &end);
+    if (end == p) {
+      throw planner::InvalidInput((d / "trajectory.csv").string(), "line 2: expected 14 numbers");
+    }
+    p = end + (*end == ',' ? 1 : 0);
+  }
+  planner::State x;
+  x.x = Eigen::Vector3d(v[1], v[2], v[3]);
+  x.v = Eigen::Vector3d(v[4], v[5], v[6]);
+  x.R = planner::so3::fromQuaternion(Eigen::Quaterniond(v[7], v[8], v[9], v[10]));
+  x.w = Eigen::Vector3d(v[11], v[12], v[13]);
+  const planner::CommandSequence seq = planner::parseCommandsCsv(readText(d / "commands.csv"));
+  const planner::Integrator integrator(s.vehicle.body, s.environment);
+  for (std::size_t k = 0; k + 1 < seq.t.size(); ++k) {
+    const planner::Wrench w = seq.wrench[k];
+    x = integrator.integrate(x, seq.t[k], seq.t[k + 1], 0.05,
+                             [&w](double, const planner::State&) { return w; });
+  }
+  const double dx = (x.x - s.goal.position).norm();
+  const double dv = (x.v - s.goal.velocity).norm();
+  const bool ok = dx <= s.goal.positionTolerance && dv <= s.goal.velocityTolerance;
+  std::printf(
+      "replayed %zu commands open loop: final position %.3e m from the goal "
+      "(tolerance %g), velocity error %.3e m/s (tolerance %g): %s\n",
+      seq.t.size(), dx, s.goal.positionTolerance, dv, s.goal.velocityTolerance,
+      ok ? "goal reached" : "GOAL MISSED");
+  return ok ? kExitOk : kExitCheckFailed;
 }
 
 }  // namespace cubeplan::app

@@ -27,5 +27,9 @@ struct PlanOptions {
 int runPlan(const PlanOptions& options);
 int runValidate(const std::string& scenario);
 int runList();
+/// Re-executes DIR/commands.csv (zero-order hold) from the first row of
+/// DIR/trajectory.csv with the equations of motion of DIR/plan.json's scenario and
+/// reports the final distance to the goal; exit 0 within the goal tolerances, else 4.
+int runReplay(const std::string& dir);
 
 }  // namespace cubeplan::app

@@ -69,3 +69,17 @@ cli_exit(plan_ok 0 plan reconfiguration-t10 --out ${out}/t10 --samples 200 --ite
 cli_exit(malformed_json 3 plan ${bad}/malformed.json --out ${out}/x)
 cli_exit(start_inside_obstacle 3 plan ${bad}/start-inside.json --out ${out}/x)
 cli_exit(unknown_option 2 plan reconfiguration-t10 --out ${out}/x --bogus)
+
+# Every plannable built-in scenario: plan with a small sample count, then execute the
+# exported commands open loop (zero-order hold) from the first trajectory row and check
+# that the vehicle ends within the goal tolerances (1 cm, 1 mm/s).
+foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 crater-acsz crater-t10)
+  add_test(NAME cli.builtin.${s}.plan
+           COMMAND cubeplan-cli plan ${s} --out ${out}/builtin-${s} --samples 300
+                   --iterations 8 --seed 5)
+  set_tests_properties(cli.builtin.${s}.plan PROPERTIES FIXTURES_SETUP plan-${s}
+                       PASS_REGULAR_EXPRESSION "planned after 8 iterations")
+  add_test(NAME cli.builtin.${s}.replay COMMAND cubeplan-cli replay ${out}/builtin-${s})
+  set_tests_properties(cli.builtin.${s}.replay PROPERTIES FIXTURES_REQUIRED plan-${s}
+                       PASS_REGULAR_EXPRESSION "goal reached")
+endforeach()
