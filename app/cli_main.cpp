@@ -37,6 +37,11 @@ Commands:
   validate SCENARIO
             Load and check a scenario (and its meshes) without planning.
   list      List the built-in scenarios.
+  bench [--repetitions R] [--threads N]
+            Time the default scenario at the paper's settings (N = 1000, 11
+            iterations) and the real-time settings (N = 250, 10 iterations), R runs
+            each (default 3), and print medians of wall time, time per sample,
+            iterations, cost, dV and dH beside the paper's figures.
   replay DIR
             Execute DIR/commands.csv open loop (each row held until the next) from
             the first row of DIR/trajectory.csv with the scenario's equations of
@@ -237,6 +242,21 @@ int main(int argc, char** argv) {
         return kExitUsage;
       }
       return runReplay(args[1]);
+    }
+    if (args[0] == "bench") {
+      int repetitions = 3;
+      std::optional<int> threads;
+      for (OptionCursor c{args}; !c.done(); ++c.i) {
+        if (c.current() == "--repetitions") {
+          repetitions = static_cast<int>(c.integer());
+        } else if (c.current() == "--threads") {
+          threads = static_cast<int>(c.integer());
+        } else {
+          std::fprintf(stderr, "cubeplan-cli bench: unknown option '%s'\n", c.current().c_str());
+          return kExitUsage;
+        }
+      }
+      return runBench(repetitions, threads);
     }
     if (args[0] == "list") {
       return runList();

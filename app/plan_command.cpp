@@ -1,6 +1,7 @@
 // `cubeplan-cli plan`, `validate` and `list`: scenario files in, plan files out.
 #include "app/plan_command.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -261,6 +262,64 @@ int runReplay(const std::string& dir) {
       seq.t.size(), dx, s.goal.positionTolerance, dv, s.goal.velocityTolerance,
       ok ? "goal reached" : "GOAL MISSED");
   return ok ? kExitOk : kExitCheckFailed;
+}
+
+int runBench(int repetitions, std::optional<int> threads) {
+  if (repetitions < 1) {
+    throw planner::InvalidInput("--repetitions", "must be at least 1");
+  }
+  scene::LoadResult loaded = scene::loadBuiltinScenario("reconfiguration-acsz");
+  struct Setting {
+    const char* label;
+    int samples;
+    int iterations;
+  };
+  const Setting settings[] = {{"paper (N = 1000, 11 iterations)", 1000, 11},
+                              {"real time (N = 250, 10 iterations)", 250, 10}};
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  };
+  std::printf(
+      "cubeplan bench: reconfiguration-acsz (ACS+Z, T = 300 s, m = 4, h = 0.5 s), %d "
+      "run(s) per setting, seeds 1..%d, %u hardware threads\n",
+      repetitions, repetitions, std::thread::hardware_concurrency());
+  std::printf(
+      "the paper: 30 s on a 2 GHz Core i7 for N = 1000 and 11 iterations; "
+      "dV = 0.089 m/s, dH = 0.035 N m s\n\n");
+  std::printf("%-36s %10s %12s %6s %10s %9s %10s %6s\n", "setting (medians)", "wall [s]",
+              "per sample", "iter", "cost", "dV [m/s]", "dH [N m s]", "ok");
+  for (const Setting& st : settings) {
+    std::vector<double> wall, perSample, cost, dv, dh, iters;
+    int planned = 0;
+    for (int r = 1; r <= repetitions; ++r) {
+      scene::Scenario s = loaded.scenario;
+      s.planner.samples = st.samples;
+      s.planner.iterations = st.iterations;
+      s.planner.klTolerance = 0.0;  // run every iteration: the settings fix the count
+      s.planner.seed = static_cast<std::uint64_t>(r);
+      if (threads)
+        s.planner.threads = *threads;
+      const scene::ScenarioProblem sp = scene::makePlanningProblem(s);
+      const auto t0 = std::chrono::steady_clock::now();
+      const planner::Plan plan = planner::plan(sp.problem);
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const auto n = static_cast<double>(plan.iterations.size());
+      wall.push_back(seconds);
+      perSample.push_back(seconds / (n * st.samples));
+      iters.push_back(n);
+      cost.push_back(plan.cost);
+      dv.push_back(plan.metrics.deltaV);
+      dh.push_back(plan.metrics.angularMomentumChange);
+      planned += plan.status == planner::PlanStatus::Planned ? 1 : 0;
+    }
+    std::printf("%-36s %10.3f %9.1f us %6.0f %10.4f %9.4f %10.4f %3d/%d\n", st.label, median(wall),
+                1e6 * median(perSample), median(iters), median(cost), median(dv), median(dh),
+                planned, repetitions);
+  }
+  return kExitOk;
 }
 
 }  // namespace cubeplan::app

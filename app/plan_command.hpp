@@ -31,5 +31,9 @@ int runList();
 /// DIR/trajectory.csv with the equations of motion of DIR/plan.json's scenario and
 /// reports the final distance to the goal; exit 0 within the goal tolerances, else 4.
 int runReplay(const std::string& dir);
+/// Times the default scenario at the paper's settings (N = 1000, 11 iterations) and at
+/// the real-time settings (N = 250, 10 iterations), `repetitions` runs each with seeds
+/// 1..repetitions, and prints medians beside the paper's figures.
+int runBench(int repetitions, std::optional<int> threads);
 
 }  // namespace cubeplan::app

@@ -83,3 +83,5 @@ foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 crater-a
   set_tests_properties(cli.builtin.${s}.replay PROPERTIES FIXTURES_REQUIRED plan-${s}
                        PASS_REGULAR_EXPRESSION "goal reached")
 endforeach()
+cli_case(bench_runs_both_settings "paper \\(N = 1000, 11 iterations\\).*3/3|paper \\(N = 1000, 11 iterations\\).*1/1"
+         bench --repetitions 1)
