@@ -85,3 +85,5 @@ foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 crater-a
 endforeach()
 cli_case(bench_runs_both_settings "paper \\(N = 1000, 11 iterations\\).*3/3|paper \\(N = 1000, 11 iterations\\).*1/1"
          bench --repetitions 1)
+cli_case(free_horizon_is_refused "free-horizon.json: horizon.free: this version plans over a fixed horizon only"
+         plan ${bad}/free-horizon.json --out ${out}/x)
