@@ -176,3 +176,37 @@ TEST(Planning, StopReturnsTheBestPlanSoFar) {
   EXPECT_EQ(plan.waypoints.cols(), 3);
   EXPECT_TRUE(std::isfinite(plan.cost));
 }
+
+TEST(Planning, FieldOfViewHoldsAlongThePlanAndAnImpossibleConeIsReported) {
+  // T10 with a camera on body +x that must stay within 10° of the frame +x axis: the
+  // sampled waypoint attitudes (σ = 0.3 per quaternion component, tens of degrees) break
+  // it often, so the constraint does work, and the plan must honour it at every sample.
+  cp::PlanningProblem p = reconfiguration(cp::ThrusterLayout::t10());
+  p.generator.horizon = 120.0;
+  p.cost = cp::CostModel::Fuel;
+  const double half = 10.0 * std::numbers::pi / 180.0;
+  p.constraints.fieldOfView = cp::ConeConstraint{Vector3d::UnitX(), half, Vector3d::UnitX()};
+  const cp::Plan plan = cp::plan(p, [&](const cp::CrossEntropyIteration& it) {
+    if (it.statistics.iteration == 0) {
+      int broken = 0;
+      for (const cp::Evaluation& e : it.evaluations)
+        broken += e.feasible() ? 0 : 1;
+      EXPECT_GT(broken, 0);  // the cone rejects some samples
+    }
+  });
+  ASSERT_EQ(plan.status, cp::PlanStatus::Planned);
+  for (const cp::TrajectoryPoint& pt : plan.trajectory.points) {
+    EXPECT_GE(Vector3d::UnitX().dot(pt.state.R * Vector3d::UnitX()), std::cos(half) - 1e-12);
+  }
+  // T10 holds its attitude: a sun keep-out cone around the sensor's fixed direction can
+  // never be met, and the planner says so instead of returning a violating plan.
+  cp::PlanningProblem q = reconfiguration(cp::ThrusterLayout::t10());
+  q.generator.horizon = 120.0;
+  q.optimizer.maxIterations = 3;
+  q.constraints.keepOut =
+      cp::ConeConstraint{Vector3d::UnitZ(), 20.0 * std::numbers::pi / 180.0, Vector3d::UnitZ()};
+  q.attitudeSpread = 1e-6;  // sample (almost) no rotation
+  const cp::Plan refused = cp::plan(q);
+  EXPECT_EQ(refused.status, cp::PlanStatus::NoFeasiblePlan);
+  EXPECT_GT(refused.violation, 0.0);
+}
