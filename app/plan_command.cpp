@@ -149,16 +149,14 @@ int runPlan(const PlanOptions& o) {
       {"cost", plan.cost},
       {"within_bounds", m.withinBounds()}};
   const planner::TrajectoryPoint first = plan.trajectory.points.front();
-  j["initial_state"] = {
-      {"position", vec(first.state.x)},
-      {"velocity", vec(first.state.v)},
-      {"orientation",
-       {Eigen::Quaterniond(first.state.R).w(), Eigen::Quaterniond(first.state.R).x(),
-        Eigen::Quaterniond(first.state.R).y(), Eigen::Quaterniond(first.state.R).z()}},
-      {"angular_velocity", vec(first.state.w)}};
+  const Eigen::Quaterniond q0 = planner::so3::toQuaternion(first.state.R);  // qw ≥ 0
+  j["initial_state"] = {{"position", vec(first.state.x)},
+                        {"velocity", vec(first.state.v)},
+                        {"orientation", {q0.w(), q0.x(), q0.y(), q0.z()}},
+                        {"angular_velocity", vec(first.state.w)}};
   nlohmann::ordered_json wps = nlohmann::ordered_json::array();
   for (int i = 0; i < plan.waypoints.cols(); ++i) {
-    const Eigen::Quaterniond q(plan.waypointAttitudes[i]);
+    const Eigen::Quaterniond q = planner::so3::toQuaternion(plan.waypointAttitudes[i]);
     wps.push_back(
         {{"position", vec(plan.waypoints.col(i))}, {"orientation", {q.w(), q.x(), q.y(), q.z()}}});
   }
