@@ -16,7 +16,9 @@ namespace fs = std::filesystem;
 void writeFileAtomically(const std::string& path, std::string_view text) {
   const fs::path target = fs::absolute(fs::path(path)).lexically_normal();
   const fs::path dir = target.parent_path();
-  std::string tmpl = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
+  // mkstemp replaces the six trailing template characters with a unique suffix.
+  std::string tmpl =
+      (dir / ("." + target.filename().string() + ".tmp." + std::string(6, 'X'))).string();
   std::vector<char> buf(tmpl.begin(), tmpl.end());
   buf.push_back('\0');
   const int fd = ::mkstemp(buf.data());
