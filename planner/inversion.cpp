@@ -335,8 +335,4 @@ void TrajectoryGenerator::straightLineWaypoints(Eigen::Matrix3Xd& positions,
   }
 }
 
-ControlFunction controlsOf(const Motion& motion) {
-  return [&motion](double t, const State&) { return motion.at(t).wrench; };
-}
-
 }  // namespace cubeplan::planner

@@ -171,7 +171,4 @@ class TrajectoryGenerator {
   int sampleCount_ = 0;
 };
 
-/// A control function for Integrator that replays a motion's exact controls.
-ControlFunction controlsOf(const Motion& motion);
-
 }  // namespace cubeplan::planner

@@ -4,18 +4,6 @@
 
 namespace cubeplan::scene {
 
-namespace {
-
-planner::ConeConstraint cone(const ConeSpec& c) {
-  planner::ConeConstraint out;
-  out.axis = c.axis.normalized();
-  out.halfAngle = c.halfAngle;
-  out.sensor = c.sensor.normalized();
-  return out;
-}
-
-}  // namespace
-
 ScenarioProblem makePlanningProblem(const Scenario& s) {
   if (s.horizon.free) {
     throw ScenarioError(s.sourcePath, "horizon.free",
@@ -41,23 +29,9 @@ ScenarioProblem makePlanningProblem(const Scenario& s) {
     p.constraints.maxRate = *s.constraints.maxRate;
   }
   p.constraints.clearance = s.constraints.clearance;
-  if (s.constraints.fieldOfView) {
-    p.constraints.fieldOfView = cone(*s.constraints.fieldOfView);
-  }
-  if (s.constraints.sunKeepOut) {
-    p.constraints.keepOut = cone(*s.constraints.sunKeepOut);
-  }
-  switch (s.cost.model) {
-    case CostModel::ThrustTorque:
-      p.cost = planner::CostModel::ThrustTorque;
-      break;
-    case CostModel::Fuel:
-      p.cost = planner::CostModel::Fuel;
-      break;
-    case CostModel::TimeFuel:
-      p.cost = planner::CostModel::TimeFuel;
-      break;
-  }
+  p.constraints.fieldOfView = s.constraints.fieldOfView;
+  p.constraints.keepOut = s.constraints.sunKeepOut;
+  p.cost = s.cost.model;
   p.lambda = s.cost.lambda;
   p.optimizer.samples = s.planner.samples;
   p.optimizer.eliteFraction = s.planner.eliteFraction;

@@ -12,6 +12,7 @@
 
 #include "planner/dynamics.hpp"
 #include "planner/environment.hpp"
+#include "planner/planning.hpp"
 #include "planner/thrusters.hpp"
 #include "planner/vehicle.hpp"
 
@@ -82,12 +83,9 @@ struct HorizonSpec {
   double max = 0;         ///< s, free horizon only, > 0
 };
 
-/// A cone: frame axis c (unit), half-angle β, body sensor axis e_c (unit).
-struct ConeSpec {
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();    ///< frame, unit
-  double halfAngle = 0.0;                             ///< rad, in (0, π) (file: degrees)
-  Eigen::Vector3d sensor = Eigen::Vector3d::UnitX();  ///< body, unit
-};
+/// A cone: frame axis c (unit), half-angle β (rad; file: degrees), body sensor axis e_c
+/// (unit). The engine's own type.
+using ConeSpec = planner::ConeConstraint;
 
 struct ConstraintSpec {
   double maxSpeed = std::numeric_limits<double>::infinity();  ///< ‖ẋ‖ bound, m/s
@@ -99,11 +97,7 @@ struct ConstraintSpec {
   std::optional<ConeSpec> sunKeepOut;
 };
 
-enum class CostModel {
-  ThrustTorque,  ///< paper (39): ∫ |u₄| + ‖τ‖ dt
-  Fuel,          ///< ∫ ‖u‖₁ dt over the thrusters
-  TimeFuel,      ///< ∫ 1 + λ‖u‖₁ dt
-};
+using CostModel = planner::CostModel;  ///< the engine's own cost models
 /// "thrust_torque", "fuel", "time_fuel".
 const char* toString(CostModel model);
 
