@@ -30,9 +30,12 @@ find_package(Threads REQUIRED)
 find_package(fcl 0.7 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+# The faces (widgets/, the desktop application, the plots the command line writes).
+find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets OpenGL OpenGLWidgets Charts Svg Test)
 
 add_subdirectory(planner)
 add_subdirectory(scene)
+add_subdirectory(widgets)
 add_subdirectory(app)
 
 if(CUBEPLAN_BUILD_TESTS)

@@ -1,3 +1,23 @@
 add_executable(cubeplan-cli cli_main.cpp plan_command.cpp)
 target_link_libraries(cubeplan-cli PRIVATE cubeplan::planner cubeplan::scene cubeplan_warnings)
 target_compile_definitions(cubeplan-cli PRIVATE CUBEPLAN_VERSION="${PROJECT_VERSION}")
+
+# The desktop application: app/gui (main window, settings) over the widgets rooms.
+file(GLOB CUBEPLAN_GUI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gui/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/gui/*.hpp ${CMAKE_CURRENT_SOURCE_DIR}/gui/*.qrc)
+if(CUBEPLAN_GUI_SOURCES)
+  list(FILTER CUBEPLAN_GUI_SOURCES EXCLUDE REGEX "/gui/main\\.cpp$")
+  add_library(cubeplan_gui STATIC ${CUBEPLAN_GUI_SOURCES})
+  set_target_properties(cubeplan_gui PROPERTIES AUTOMOC ON AUTORCC ON)
+  target_include_directories(cubeplan_gui PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(cubeplan_gui PUBLIC cubeplan::scene cubeplan::planner Qt6::Widgets
+                        PRIVATE cubeplan_warnings)
+  foreach(room plots view editor planning)
+    if(TARGET cubeplan_widgets_${room})
+      target_link_libraries(cubeplan_gui PUBLIC cubeplan_widgets_${room})
+    endif()
+  endforeach()
+  add_executable(cubeplan gui/main.cpp)
+  target_link_libraries(cubeplan PRIVATE cubeplan_gui cubeplan_warnings)
+  target_compile_definitions(cubeplan_gui PUBLIC CUBEPLAN_VERSION="${PROJECT_VERSION}")
+endif()

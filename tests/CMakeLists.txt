@@ -87,3 +87,31 @@ cli_case(bench_runs_both_settings "paper \\(N = 1000, 11 iterations\\).*3/3|pape
          bench --repetitions 1)
 cli_case(free_horizon_is_refused "free-horizon.json: horizon.free: this version plans over a fixed horizon only"
          plan ${bad}/free-horizon.json --out ${out}/x)
+
+# Qt Test suites: cubeplan_add_qt_test(NAME SOURCES... LIBS... [GL]). One executable per
+# suite; GL suites run under Xvfb (QOpenGLWidget crashes on the offscreen platform),
+# the others on the offscreen platform.
+function(cubeplan_add_qt_test name)
+  cmake_parse_arguments(arg "GL" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(qt_${name} ${arg_SOURCES})
+  set_target_properties(qt_${name} PROPERTIES AUTOMOC ON)
+  target_link_libraries(qt_${name} PRIVATE ${arg_LIBS} Qt6::Test cubeplan_warnings)
+  target_compile_definitions(qt_${name} PRIVATE
+                             CUBEPLAN_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data")
+  if(arg_GL)
+    find_program(XVFB_RUN xvfb-run REQUIRED)
+    add_test(NAME gui.${name} COMMAND ${XVFB_RUN} -a -s "-screen 0 1600x1000x24"
+             $<TARGET_FILE:qt_${name}>)
+    set_tests_properties(gui.${name} PROPERTIES ENVIRONMENT "LIBGL_ALWAYS_SOFTWARE=1")
+  else()
+    add_test(NAME gui.${name} COMMAND qt_${name})
+    set_tests_properties(gui.${name} PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
+  endif()
+endfunction()
+
+# Each widgets sub-room registers its suites in tests/widgets/<room>/CMakeLists.txt.
+foreach(room plots view editor planning app)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/widgets/${room}/CMakeLists.txt)
+    add_subdirectory(widgets/${room})
+  endif()
+endforeach()
