@@ -210,6 +210,38 @@ const char* toString(PlanStatus status) {
   return "unknown";
 }
 
+IterationPaths iterationPaths(const PlanningProblem& problem,
+                              const CrossEntropyIteration& iteration) {
+  const BoundaryConditions& b = problem.boundary;
+  // Every waypoint's coordinates start with its position (x_i, then whatever else the
+  // planning method optimises for it, e.g. the attitude quaternion).
+  const int m = problem.generator.waypoints;
+  auto polyline = [&](const Eigen::VectorXd& z) {
+    const Eigen::Index stride = m > 0 ? z.size() / m : 0;
+    Eigen::Matrix3Xd path(3, m + 2);
+    path.col(0) = b.start.x;
+    for (int i = 0; i < m; ++i) {
+      path.col(i + 1) = z.segment<3>(stride * i);
+    }
+    path.col(m + 1) = b.goalPosition;
+    return path;
+  };
+  IterationPaths out;
+  out.statistics = iteration.statistics;
+  out.samples.reserve(iteration.samples.size());
+  out.feasible.reserve(iteration.samples.size());
+  for (std::size_t i = 0; i < iteration.samples.size(); ++i) {
+    out.samples.push_back(polyline(iteration.samples[i]));
+    out.feasible.push_back(iteration.evaluations[i].feasible() ? 1 : 0);
+  }
+  out.elite.assign(iteration.samples.size(), 0);
+  for (const int e : iteration.elite) {
+    out.elite[static_cast<std::size_t>(e)] = 1;
+  }
+  out.best = polyline(iteration.bestZ);
+  return out;
+}
+
 void decodeWaypoints(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
                      std::vector<Matrix3d>& attitudes) {
   const auto m = static_cast<int>(z.size() / 7);

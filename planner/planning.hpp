@@ -84,6 +84,21 @@ void decodeWaypoints(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
 Eigen::VectorXd encodeWaypoints(const Eigen::Matrix3Xd& positions,
                                 const std::vector<Eigen::Matrix3d>& attitudes);
 
+/// One optimizer iteration as geometry, copied out of the observer call (safe to keep and
+/// to hand to another thread): each sample's path as the polyline start → waypoints →
+/// goal, which samples formed the elite set, and the best path so far.
+struct IterationPaths {
+  CrossEntropyStatistics statistics;
+  std::vector<Eigen::Matrix3Xd> samples;  ///< 3 × (m + 2) each, frame axes, m
+  std::vector<char> elite;                ///< elite[i]: samples[i] is in the elite set
+  std::vector<char> feasible;             ///< feasible[i]: samples[i] met every constraint
+  Eigen::Matrix3Xd best;                  ///< best sample so far (any-time)
+};
+
+/// Copies `iteration` (of plan(problem, ...)'s observer) into IterationPaths.
+IterationPaths iterationPaths(const PlanningProblem& problem,
+                              const CrossEntropyIteration& iteration);
+
 /// Checks the problem (InvalidInput naming the field, including a start or goal pose that
 /// intersects an obstacle) and runs the optimizer. `observer` sees every iteration;
 /// `stop` cancels within one sample's time and returns the best plan so far.
