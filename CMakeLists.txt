@@ -47,3 +47,5 @@ if(CUBEPLAN_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+add_subdirectory(packaging)

@@ -1,5 +1,6 @@
 add_executable(cubeplan-cli cli_main.cpp plan_command.cpp)
-target_link_libraries(cubeplan-cli PRIVATE cubeplan::planner cubeplan::scene cubeplan_warnings)
+target_link_libraries(cubeplan-cli PRIVATE cubeplan::planner cubeplan::scene cubeplan_widgets_plots
+                      cubeplan_warnings)
 target_compile_definitions(cubeplan-cli PRIVATE CUBEPLAN_VERSION="${PROJECT_VERSION}")
 
 # The desktop application: app/gui (main window, settings) over the widgets rooms.
@@ -17,7 +18,8 @@ if(CUBEPLAN_GUI_SOURCES)
       target_link_libraries(cubeplan_gui PUBLIC cubeplan_widgets_${room})
     endif()
   endforeach()
-  add_executable(cubeplan gui/main.cpp)
+  # --headless runs the command line's plan code path (cubeplan::app::runPlan).
+  add_executable(cubeplan gui/main.cpp plan_command.cpp)
   target_link_libraries(cubeplan PRIVATE cubeplan_gui cubeplan_warnings)
   target_compile_definitions(cubeplan_gui PUBLIC CUBEPLAN_VERSION="${PROJECT_VERSION}")
 endif()

@@ -1,4 +1,5 @@
 // cubeplan-cli: the headless face of the engine.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -28,12 +29,16 @@ const char* kUsage = R"(usage: cubeplan-cli <command> [options]
 
 Commands:
   plan SCENARIO --out DIR [--seed S] [--threads N] [--samples N] [--iterations N]
-            [--rate HZ]
+            [--rate HZ] [--no-plots]
             Plan the scenario (a JSON file, or the name of a built-in scenario; see
             `list`) with the cross-entropy optimizer, printing one line per
             iteration. Writes DIR/plan.json, DIR/trajectory.csv and
-            DIR/commands.csv (at HZ, default 10) atomically. Ctrl-C stops the
-            optimizer and keeps the best plan found so far.
+            DIR/commands.csv (at HZ, default 10) and the plots DIR/path.png (two
+            projections, obstacles outlined), thrust.png, torque.png (when the
+            vehicle has ACS or the plan has torque), velocity.png,
+            angular_velocity.png and convergence.png, all atomically; no display
+            is needed. --no-plots skips the plots. Ctrl-C stops the optimizer and
+            keeps the best plan found so far.
   validate SCENARIO
             Load and check a scenario (and its meshes) without planning.
   list      List the built-in scenarios.
@@ -42,6 +47,17 @@ Commands:
             iterations) and the real-time settings (N = 250, 10 iterations), R runs
             each (default 3), and print medians of wall time, time per sample,
             iterations, cost, dV and dH beside the paper's figures.
+  bench --study [--out DIR] [--placements P] [--iterations I] [--repetitions R]
+            [--samples-list N1,N2,...] [--threads N] [--full] [--no-plots]
+            The paper's Fig. 6: cost against iterations and runtime for
+            reconfiguration-acsz, averaged over P random obstacle placements
+            (seeds 1..P; every obstacle but the servicer moved and turned at
+            random near the start-goal line, clear of the start and the goal),
+            each N planned for I iterations with planner seeds 1..R. Defaults:
+            DIR out/study, P 6, I 100, R 1, N 250,1000 (about 2 minutes on 2
+            idle cores); --full uses P 10 as the paper does (about 3.5 minutes).
+            Writes DIR/study.csv and DIR/study.png and prints the mean cost at
+            iteration 10 relative to the final cost for each N.
   replay DIR
             Execute DIR/commands.csv open loop (each row held until the next) from
             the first row of DIR/trajectory.csv with the scenario's equations of
@@ -200,6 +216,63 @@ int verify(const VerifyOptions& o) {
   return allOk ? kExitOk : kExitCheckFailed;
 }
 
+bool isStudyOption(const std::string& a) {
+  return a == "--out" || a == "--placements" || a == "--iterations" || a == "--samples-list" ||
+         a == "--full" || a == "--no-plots";
+}
+
+// `bench --study ...`
+int runStudyCommand(const std::vector<std::string>& args) {
+  StudyOptions o;
+  std::optional<int> placements;
+  bool full = false;
+  for (OptionCursor c{args}; !c.done(); ++c.i) {
+    const std::string& a = c.current();
+    if (a == "--study") {
+      continue;
+    } else if (a == "--out") {
+      o.outDir = c.value();
+    } else if (a == "--placements") {
+      placements = static_cast<int>(c.integer());
+    } else if (a == "--iterations") {
+      o.iterations = static_cast<int>(c.integer());
+    } else if (a == "--repetitions") {
+      o.repetitions = static_cast<int>(c.integer());
+    } else if (a == "--threads") {
+      o.threads = static_cast<int>(c.integer());
+    } else if (a == "--full") {
+      full = true;
+    } else if (a == "--no-plots") {
+      o.plots = false;
+    } else if (a == "--samples-list") {
+      o.samples.clear();
+      const std::string list = c.value();
+      std::size_t begin = 0;
+      while (begin <= list.size()) {
+        const std::size_t comma = std::min(list.find(',', begin), list.size());
+        const std::string item = list.substr(begin, comma - begin);
+        const double n = parseNumber(item.c_str(), "--samples-list");
+        if (n != std::floor(n) || n < 2 || n > 1e7) {
+          throw cp::InvalidInput("--samples-list",
+                                 "expected whole numbers of at least 2, got '" + item + "'");
+        }
+        o.samples.push_back(static_cast<int>(n));
+        begin = comma + 1;
+      }
+    } else {
+      std::fprintf(stderr, "cubeplan-cli bench --study: unknown option '%s'\n", a.c_str());
+      return kExitUsage;
+    }
+  }
+  if (full) {
+    o.placements = 10;
+  }
+  if (placements) {
+    o.placements = *placements;
+  }
+  return runStudy(o);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -244,6 +317,10 @@ int main(int argc, char** argv) {
       return runReplay(args[1]);
     }
     if (args[0] == "bench") {
+      const bool study = std::find(args.begin(), args.end(), "--study") != args.end();
+      if (study) {
+        return runStudyCommand(args);
+      }
       int repetitions = 3;
       std::optional<int> threads;
       for (OptionCursor c{args}; !c.done(); ++c.i) {
@@ -252,7 +329,8 @@ int main(int argc, char** argv) {
         } else if (c.current() == "--threads") {
           threads = static_cast<int>(c.integer());
         } else {
-          std::fprintf(stderr, "cubeplan-cli bench: unknown option '%s'\n", c.current().c_str());
+          std::fprintf(stderr, "cubeplan-cli bench: unknown option '%s'%s\n", c.current().c_str(),
+                       isStudyOption(c.current()) ? " (it needs --study)" : "");
           return kExitUsage;
         }
       }
@@ -284,6 +362,8 @@ int main(int argc, char** argv) {
           o.iterations = static_cast<int>(c.integer());
         } else if (a == "--rate") {
           o.rate = c.number();
+        } else if (a == "--no-plots") {
+          o.plots = false;
         } else if (!a.empty() && a[0] == '-') {
           std::fprintf(stderr, "cubeplan-cli plan: unknown option '%s'\n", a.c_str());
           return kExitUsage;

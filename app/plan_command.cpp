@@ -1,6 +1,9 @@
 // `cubeplan-cli plan`, `validate` and `list`: scenario files in, plan files out.
 #include "app/plan_command.hpp"
 
+#include <QApplication>
+#include <QByteArray>
+#include <QtCharts/QChart>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -8,7 +11,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <numbers>
+#include <random>
 #include <sstream>
 #include <stop_token>
 #include <thread>
@@ -19,9 +26,15 @@
 #include "planner/planning.hpp"
 #include "planner/so3.hpp"
 #include "scene/atomic_file.hpp"
+#include "scene/collision_world.hpp"
 #include "scene/mesh.hpp"
 #include "scene/problem.hpp"
 #include "scene/scenario.hpp"
+#include "widgets/plots/chart_render.hpp"
+#include "widgets/plots/chart_style.hpp"
+#include "widgets/plots/plan_charts.hpp"
+#include "widgets/plots/plan_series.hpp"
+#include "widgets/plots/study_chart.hpp"
 
 namespace cubeplan::app {
 
@@ -44,6 +57,91 @@ scene::LoadResult loadScenarioOrBuiltin(const std::string& what) {
 
 nlohmann::ordered_json vec(const Eigen::Vector3d& v) {
   return {v.x(), v.y(), v.z()};
+}
+
+// A file computed in memory, written (atomically) once everything has been computed.
+struct OutputFile {
+  std::string name;
+  std::string contents;
+};
+
+std::string toStdString(const QByteArray& bytes) {
+  return std::string(bytes.constData(), static_cast<std::size_t>(bytes.size()));
+}
+
+// Qt's messages while plotting: warnings reach stderr marked as Qt's, except the
+// offscreen platform's note that XDG_RUNTIME_DIR is unset (harmless for rendering files).
+void plotMessage(QtMsgType type, const QMessageLogContext&, const QString& message) {
+  if (type == QtDebugMsg || type == QtInfoMsg || message.contains("XDG_RUNTIME_DIR")) {
+    return;
+  }
+  std::fprintf(stderr, "cubeplan-cli: Qt: %s\n", message.toLocal8Bit().constData());
+}
+
+// Runs `render` with a QApplication (Qt Charts needs one), created for the call only and
+// on the offscreen platform unless QT_QPA_PLATFORM says otherwise, so that the command
+// line works without a display.
+template <class F>
+auto withPlotApplication(F&& render) {
+  if (QCoreApplication::instance() != nullptr) {
+    return render();
+  }
+  if (qEnvironmentVariableIsEmpty("QT_QPA_PLATFORM")) {
+    qputenv("QT_QPA_PLATFORM", "offscreen");
+  }
+  const QtMessageHandler previous = qInstallMessageHandler(plotMessage);
+  struct Restore {
+    QtMessageHandler handler;
+    ~Restore() { qInstallMessageHandler(handler); }
+  } restore{previous};
+  int argc = 1;
+  char name[] = "cubeplan-cli";
+  char* argv[] = {name, nullptr};
+  QApplication app(argc, argv);
+  return render();
+}
+
+// The output directory (and its parents); FileWriteError naming it when it cannot be made.
+void createOutputDirectory(const std::filesystem::path& dir) {
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) {
+    throw scene::FileWriteError(dir.string(), "cannot create the directory: " + error.message());
+  }
+}
+
+using ChartPtr = std::unique_ptr<QChart>;
+
+// The plan plots as PNG files: path.png (two projections side by side), thrust.png,
+// torque.png (when the plan has torque), velocity.png, angular_velocity.png,
+// convergence.png.
+std::vector<OutputFile> renderPlanPlots(const planner::Plan& plan,
+                                        const planner::ThrusterLayout& layout,
+                                        const scene::Scenario& scenario) {
+  return withPlotApplication([&] {
+    const widgets::PlanSeries series = widgets::planSeries(plan, layout);
+    const QSize size(widgets::kDefaultChartWidth, widgets::kDefaultChartHeight);
+    std::vector<OutputFile> files;
+    for (widgets::PlotKind kind : widgets::availablePlotKinds(series)) {
+      std::vector<ChartPtr> owned;
+      std::vector<QChart*> charts;
+      QSize imageSize = size;
+      if (kind == widgets::PlotKind::Path) {
+        for (QChart* c : widgets::makePathCharts(series, &scenario)) {
+          owned.emplace_back(c);
+          charts.push_back(c);
+        }
+        imageSize = QSize(1600, 800);
+      } else {
+        owned.emplace_back(widgets::makeChart(kind, series, &scenario));
+        charts.push_back(owned.back().get());
+      }
+      files.push_back(
+          {widgets::plotFileName(kind).toStdString(),
+           toStdString(widgets::renderChartsData(charts, imageSize, widgets::ImageFormat::Png))});
+    }
+    return files;
+  });
 }
 
 }  // namespace
@@ -176,10 +274,33 @@ int runPlan(const PlanOptions& o) {
   const std::string traj = planner::trajectoryCsv(*plan.generator, plan.motion, o.rate);
   const std::string cmds = planner::commandsCsv(*plan.generator, plan.motion, o.rate);
 
-  std::filesystem::create_directories(o.outDir);
-  scene::writeFileAtomically((std::filesystem::path(o.outDir) / "plan.json").string(), planJson);
-  scene::writeFileAtomically((std::filesystem::path(o.outDir) / "trajectory.csv").string(), traj);
-  scene::writeFileAtomically((std::filesystem::path(o.outDir) / "commands.csv").string(), cmds);
+  std::vector<OutputFile> files{
+      {"plan.json", planJson}, {"trajectory.csv", traj}, {"commands.csv", cmds}};
+  if (o.plots) {
+    for (OutputFile& f : renderPlanPlots(plan, sp.problem.layout, s)) {
+      files.push_back(std::move(f));
+    }
+  }
+
+  const std::filesystem::path dir(o.outDir);
+  createOutputDirectory(dir);
+  std::string written;
+  for (const OutputFile& f : files) {
+    scene::writeFileAtomically((dir / f.name).string(), f.contents);
+    written += (written.empty() ? "" : ",") + f.name;
+  }
+  if (o.plots) {
+    // A plot this plan does not have (torque.png after a layout without torque) must not
+    // survive from an earlier plan into the same directory.
+    for (widgets::PlotKind kind : widgets::allPlotKinds()) {
+      const std::string name = widgets::plotFileName(kind).toStdString();
+      if (std::none_of(files.begin(), files.end(),
+                       [&name](const OutputFile& f) { return f.name == name; })) {
+        std::error_code ignored;
+        std::filesystem::remove(dir / name, ignored);
+      }
+    }
+  }
 
   std::printf("\n%s after %zu iterations: cost %.6g\n", planner::toString(plan.status),
               plan.iterations.size(), plan.cost);
@@ -187,7 +308,7 @@ int runPlan(const PlanOptions& o) {
   std::printf("  angular momentum change %.4f N m s (paper: 0.035)\n", m.angularMomentumChange);
   std::printf("  fuel %.4f N s, duration %.1f s, min clearance %.3f m, peak rate %.3f rad/s\n",
               m.fuel, m.duration, plan.minClearance, m.peakRate);
-  std::printf("wrote %s/{plan.json,trajectory.csv,commands.csv}\n", o.outDir.c_str());
+  std::printf("wrote %s/{%s}\n", o.outDir.c_str(), written.c_str());
   switch (plan.status) {
     case planner::PlanStatus::Planned:
       return kExitOk;
@@ -317,6 +438,292 @@ int runBench(int repetitions, std::optional<int> threads) {
                 1e6 * median(perSample), median(iters), median(cost), median(dv), median(dh),
                 planned, repetitions);
   }
+  return kExitOk;
+}
+
+namespace {
+
+// [0, 1) from the top 53 bits: the same numbers on every platform (std distributions are
+// implementation defined).
+double unit(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * 0x1.0p-53;
+}
+
+// Uniformly distributed rotation (Shoemake's subgroup algorithm).
+Eigen::Quaterniond randomRotation(std::mt19937_64& rng) {
+  const double u1 = unit(rng);
+  const double u2 = 2.0 * std::numbers::pi * unit(rng);
+  const double u3 = 2.0 * std::numbers::pi * unit(rng);
+  const double a = std::sqrt(1.0 - u1);
+  const double b = std::sqrt(u1);
+  return Eigen::Quaterniond(a * std::cos(u2), a * std::sin(u2), b * std::cos(u3), b * std::sin(u3));
+}
+
+double obstacleVolume(const scene::ObstacleSpec& o) {
+  switch (o.shape) {
+    case scene::ObstacleSpec::Shape::Box:
+      return o.size.prod();
+    case scene::ObstacleSpec::Shape::Sphere:
+      return 4.0 / 3.0 * std::numbers::pi * o.radius * o.radius * o.radius;
+    case scene::ObstacleSpec::Shape::Mesh:
+      break;
+  }
+  return std::numeric_limits<double>::infinity();  // a mesh (e.g. a surface) stays put
+}
+
+constexpr double kStudyStartGoalClearance = 0.15;  // m, see runStudy's documentation
+
+// Placement p of the study (documented at runStudy in plan_command.hpp).
+scene::Scenario studyPlacement(const scene::Scenario& base, int p) {
+  scene::Scenario s = base;
+  std::size_t large = 0;
+  for (std::size_t i = 1; i < s.obstacles.size(); ++i) {
+    if (obstacleVolume(s.obstacles[i]) > obstacleVolume(s.obstacles[large])) {
+      large = i;
+    }
+  }
+  const Eigen::Vector3d lo0 = s.start.x.cwiseMin(s.goal.position);
+  const Eigen::Vector3d hi0 = s.start.x.cwiseMax(s.goal.position);
+  int mainAxis = 0;
+  (hi0 - lo0).maxCoeff(&mainAxis);
+  Eigen::Vector3d grow = Eigen::Vector3d::Constant(0.8);
+  grow[mainAxis] = 0.1;
+  const Eigen::Vector3d lo = lo0 - grow;
+  const Eigen::Vector3d hi = hi0 + grow;
+  std::mt19937_64 rng(static_cast<std::uint64_t>(p));
+  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
+    if (i == large) {
+      continue;
+    }
+    scene::ObstacleSpec& o = s.obstacles[i];
+    for (int attempt = 0;; ++attempt) {
+      if (attempt == 10000) {
+        throw planner::InvalidInput("bench --study", "cannot place obstacle '" + o.name +
+                                                         "' clear of the start and the goal");
+      }
+      for (int k = 0; k < 3; ++k) {
+        o.position[k] = lo[k] + (hi[k] - lo[k]) * unit(rng);
+      }
+      o.orientation = randomRotation(rng);
+      scene::Scenario one = s;
+      one.obstacles = {o};
+      const scene::CollisionWorld world = scene::buildCollisionWorld(one);
+      if (world.clearance(s.start.R, s.start.x) >= kStudyStartGoalClearance &&
+          world.clearance(s.start.R, s.goal.position) >= kStudyStartGoalClearance) {
+        break;
+      }
+    }
+  }
+  return s;
+}
+
+struct StudyRun {
+  int samples = 0;
+  int placement = 0;
+  std::uint64_t seed = 0;
+  std::vector<planner::CrossEntropyStatistics> iterations;
+  double finalCost() const {
+    return iterations.empty() ? std::numeric_limits<double>::infinity()
+                              : iterations.back().bestCost;
+  }
+};
+
+std::string csvNumber(double v) {
+  if (std::isinf(v)) {
+    return v > 0 ? "inf" : "-inf";
+  }
+  if (std::isnan(v)) {
+    return "nan";
+  }
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+}  // namespace
+
+int runStudy(const StudyOptions& o) {
+  if (o.placements < 1) {
+    throw planner::InvalidInput("--placements", "must be at least 1");
+  }
+  if (o.iterations < 1) {
+    throw planner::InvalidInput("--iterations", "must be at least 1");
+  }
+  if (o.repetitions < 1) {
+    throw planner::InvalidInput("--repetitions", "must be at least 1");
+  }
+  if (o.samples.empty()) {
+    throw planner::InvalidInput("--samples-list", "needs at least one sample count");
+  }
+  for (int n : o.samples) {
+    if (n < 2) {
+      throw planner::InvalidInput("--samples-list", "every sample count must be at least 2");
+    }
+  }
+  const scene::LoadResult loaded = scene::loadBuiltinScenario("reconfiguration-acsz");
+  const int runs = o.placements * o.repetitions * static_cast<int>(o.samples.size());
+  std::printf(
+      "cubeplan bench --study: reconfiguration-acsz (ACS+Z, T = 300 s, m = 4), %d random "
+      "obstacle placement(s) (seeds 1..%d), N =",
+      o.placements, o.placements);
+  for (int n : o.samples) {
+    std::printf(" %d", n);
+  }
+  std::printf(
+      ", %d iterations each (no KL stop), planner seed(s) 1..%d: %d runs, %u hardware "
+      "threads\n\n",
+      o.iterations, o.repetitions, runs, std::thread::hardware_concurrency());
+  std::fflush(stdout);
+
+  std::vector<StudyRun> results;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int p = 1; p <= o.placements; ++p) {
+    const scene::Scenario placed = studyPlacement(loaded.scenario, p);
+    for (int n : o.samples) {
+      for (int r = 1; r <= o.repetitions; ++r) {
+        scene::Scenario s = placed;
+        s.planner.samples = n;
+        s.planner.iterations = o.iterations;
+        s.planner.klTolerance = 0.0;  // run every iteration: the study fixes the count
+        s.planner.seed = static_cast<std::uint64_t>(r);
+        if (o.threads)
+          s.planner.threads = *o.threads;
+        const scene::ScenarioProblem sp = scene::makePlanningProblem(s);
+        const planner::Plan plan = planner::plan(sp.problem);
+        StudyRun run{n, p, static_cast<std::uint64_t>(r), plan.iterations};
+        const double seconds = run.iterations.empty() ? 0.0 : run.iterations.back().elapsedSeconds;
+        std::printf("placement %2d, N = %4d, seed %d: cost %.5g after %zu iterations, %.1f s\n", p,
+                    n, r, run.finalCost(), run.iterations.size(), seconds);
+        std::fflush(stdout);
+        results.push_back(std::move(run));
+      }
+    }
+  }
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // Reference per placement: the least final cost of any run on it.
+  std::vector<double> reference(static_cast<std::size_t>(o.placements) + 1,
+                                std::numeric_limits<double>::infinity());
+  for (const StudyRun& r : results) {
+    reference[r.placement] = std::min(reference[r.placement], r.finalCost());
+  }
+
+  std::string csv =
+      "samples,placement,seed,iteration,elapsed_s,best_cost,normalized_cost,elite_threshold,"
+      "feasible_fraction\n";
+  for (const StudyRun& r : results) {
+    for (const planner::CrossEntropyStatistics& st : r.iterations) {
+      csv += std::to_string(r.samples) + "," + std::to_string(r.placement) + "," +
+             std::to_string(r.seed) + "," + std::to_string(st.iteration + 1) + "," +
+             csvNumber(st.elapsedSeconds) + "," + csvNumber(st.bestCost) + "," +
+             csvNumber(std::isfinite(st.bestCost) ? st.bestCost / reference[r.placement]
+                                                  : st.bestCost) +
+             "," + csvNumber(st.eliteThreshold) + "," + csvNumber(st.feasibleFraction) + "\n";
+    }
+  }
+
+  // Means per N and iteration over the runs, drawn from the first iteration at which
+  // every run has a feasible plan.
+  std::vector<widgets::CostCurve> curves;
+  for (int n : o.samples) {
+    widgets::CostCurve c;
+    c.label = "N = " + std::to_string(n);
+    for (int i = 0; i < o.iterations; ++i) {
+      double cost = 0.0, seconds = 0.0;
+      int count = 0;
+      bool all = true;
+      for (const StudyRun& r : results) {
+        if (r.samples != n) {
+          continue;
+        }
+        if (i >= static_cast<int>(r.iterations.size()) ||
+            !std::isfinite(r.iterations[i].bestCost) || !std::isfinite(reference[r.placement])) {
+          all = false;
+          continue;
+        }
+        cost += r.iterations[i].bestCost / reference[r.placement];
+        seconds += r.iterations[i].elapsedSeconds;
+        ++count;
+      }
+      if (all && count > 0) {
+        c.iteration.push_back(i + 1.0);
+        c.seconds.push_back(seconds / count);
+        c.cost.push_back(cost / count);
+      }
+    }
+    curves.push_back(std::move(c));
+  }
+
+  std::vector<OutputFile> files{{"study.csv", csv}};
+  if (o.plots) {
+    files.push_back(
+        {"study.png", withPlotApplication([&] {
+           const QString yTitle = QStringLiteral("mean cost / best final cost on the placement");
+           ChartPtr byIteration(widgets::makeCostStudyChart(
+               curves, widgets::StudyAxis::Iteration,
+               QStringLiteral("Cost against iterations (%1 placement%2)")
+                   .arg(o.placements)
+                   .arg(o.placements == 1 ? "" : "s"),
+               yTitle));
+           ChartPtr byTime(widgets::makeCostStudyChart(curves, widgets::StudyAxis::Runtime,
+                                                       QStringLiteral("Cost against runtime"),
+                                                       yTitle));
+           return toStdString(widgets::renderChartsData(
+               {byIteration.get(), byTime.get()}, QSize(1600, 700), widgets::ImageFormat::Png));
+         })});
+  }
+  const std::filesystem::path dir(o.outDir);
+  createOutputDirectory(dir);
+  std::string written;
+  for (const OutputFile& f : files) {
+    scene::writeFileAtomically((dir / f.name).string(), f.contents);
+    written += (written.empty() ? "" : ",") + f.name;
+  }
+
+  // Summary: cost at iteration 10 (or the last, if fewer) against the final cost.
+  const int early = std::min(10, o.iterations);
+  std::printf(
+      "\nstudy finished in %.1f s; mean over runs of cost(iteration %d) / cost(iteration %d):\n",
+      total, early, o.iterations);
+  const std::string timeEarly = "time@" + std::to_string(early) + " [s]";
+  std::printf("%6s %6s %10s %16s %18s %13s %13s\n", "N", "runs", "feasible", "vs own final",
+              "vs best final", timeEarly.c_str(), "time@end [s]");
+  for (int n : o.samples) {
+    double ownSum = 0.0, bestSum = 0.0, tEarly = 0.0, tEnd = 0.0;
+    int count = 0, runsOfN = 0;
+    for (const StudyRun& r : results) {
+      if (r.samples != n) {
+        continue;
+      }
+      ++runsOfN;
+      if (static_cast<int>(r.iterations.size()) < early) {
+        continue;
+      }
+      const double c = r.iterations[early - 1].bestCost;
+      if (!std::isfinite(c) || !std::isfinite(r.finalCost())) {
+        continue;
+      }
+      ownSum += c / r.finalCost();
+      bestSum += c / reference[r.placement];
+      tEarly += r.iterations[early - 1].elapsedSeconds;
+      tEnd += r.iterations.back().elapsedSeconds;
+      ++count;
+    }
+    if (count == 0) {
+      std::printf("%6d %6d %7d/%-2d %16s %18s %13s %13s\n", n, runsOfN, count, runsOfN, "-", "-",
+                  "-", "-");
+      continue;
+    }
+    std::printf("%6d %6d %7d/%-2d %15.1f%% %17.1f%% %13.2f %13.2f\n", n, runsOfN, count, runsOfN,
+                100.0 * (ownSum / count - 1.0), 100.0 * (bestSum / count - 1.0), tEarly / count,
+                tEnd / count);
+  }
+  std::printf(
+      "(percent: how much worse the cost at iteration %d is; 'best final': the least final "
+      "cost of any run on the placement. The paper: N = 250 after 10 iterations is roughly "
+      "20%% worse than after 100.)\n",
+      early);
+  std::printf("wrote %s/{%s}\n", o.outDir.c_str(), written.c_str());
   return kExitOk;
 }
 

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace cubeplan::app {
 
@@ -22,6 +23,7 @@ struct PlanOptions {
   std::optional<int> samples;
   std::optional<int> iterations;
   double rate = 10.0;  ///< Hz of trajectory.csv and commands.csv
+  bool plots = true;   ///< also write the PNG plots (path, thrust, torque, velocity, ...)
 };
 
 int runPlan(const PlanOptions& options);
@@ -35,5 +37,32 @@ int runReplay(const std::string& dir);
 /// the real-time settings (N = 250, 10 iterations), `repetitions` runs each with seeds
 /// 1..repetitions, and prints medians beside the paper's figures.
 int runBench(int repetitions, std::optional<int> threads);
+
+/// The cost-against-effort study of the paper's Fig. 6 (`bench --study`).
+struct StudyOptions {
+  std::string outDir = "out/study";
+  int placements = 6;                   ///< random obstacle placements (the paper: 10: `--full`)
+  int iterations = 100;                 ///< iterations per run, all run (no KL stop)
+  int repetitions = 1;                  ///< runs per placement and N, planner seeds 1..R
+  std::vector<int> samples{250, 1000};  ///< the sample counts N compared
+  std::optional<int> threads;
+  bool plots = true;  ///< also write study.png
+};
+
+/// Plans reconfiguration-acsz on `placements` random obstacle placements for every N and
+/// planner seed, `iterations` iterations each, and writes DIR/study.csv (one row per run
+/// and iteration) and DIR/study.png (mean cost against the iteration and against the
+/// wall time), then prints the mean cost at iteration 10 relative to the final cost for
+/// each N.
+///
+/// Placement p = 1..placements: the scenario's largest obstacle (by volume) stays; each
+/// other obstacle gets a position drawn uniformly from the box around the start–goal
+/// segment (its bounding box grown by 0.1 m along the segment's main axis and 0.8 m along
+/// the other two) and a uniformly random orientation, from a std::mt19937_64 seeded with
+/// p (bits mapped to [0, 1) by hand, so every platform draws the same placements). A draw
+/// is redrawn while the vehicle (at the start attitude) would be closer than 0.15 m to
+/// that obstacle at the start or at the goal, which keeps both poses clear at any
+/// attitude.
+int runStudy(const StudyOptions& options);
 
 }  // namespace cubeplan::app

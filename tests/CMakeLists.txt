@@ -115,3 +115,34 @@ foreach(room plots view editor planning app)
     add_subdirectory(widgets/${room})
   endif()
 endforeach()
+
+# plots (plots helper)
+# `plan` writes the PNG plots beside the plan files (no display needed; 60 samples and 2
+# iterations rarely give a feasible plan, exit 5, but the least-violating one is written),
+# `--no-plots` skips them, and `bench --study` writes study.csv (one row per run and
+# iteration: 2 placements × 2 sample counts × 3 iterations) and study.png.
+set(plot_files "plan.json|trajectory.csv|commands.csv|path.png|thrust.png|torque.png|velocity.png|angular_velocity.png|convergence.png")
+function(cli_files name dir expect files absent)
+  cmake_parse_arguments(arg "" "CSV;CSV_HEADER;CSV_ROWS" "ARGS" ${ARGN})
+  add_test(NAME cli.plots.${name}
+           COMMAND ${CMAKE_COMMAND} -DCMD=$<TARGET_FILE:cubeplan-cli> "-DARGS=${arg_ARGS}"
+                   -DDIR=${dir} -DEXPECT=${expect} -DFILES=${files} -DABSENT=${absent}
+                   -DCSV=${arg_CSV} -DCSV_HEADER=${arg_CSV_HEADER} -DCSV_ROWS=${arg_CSV_ROWS}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/widgets/plots/expect_files.cmake)
+endfunction()
+cli_files(plan_writes_plots ${out}/plots "0|5" "${plot_files}" ""
+          ARGS plan reconfiguration-acsz --samples 60 --iterations 2 --threads 2
+               --out ${out}/plots)
+cli_files(no_plots ${out}/no-plots "0|5" "plan.json|trajectory.csv|commands.csv"
+          "path.png|thrust.png|torque.png|velocity.png|angular_velocity.png|convergence.png"
+          ARGS plan reconfiguration-acsz --samples 60 --iterations 2 --threads 2 --no-plots
+               --out ${out}/no-plots)
+cli_files(study ${out}/study "0" "study.csv|study.png" ""
+          ARGS bench --study --placements 2 --iterations 3 --samples-list 30,60 --threads 2
+               --out ${out}/study
+          CSV study.csv CSV_HEADER "^samples,placement,seed,iteration,elapsed_s,best_cost,"
+          CSV_ROWS 12)
+cli_case(plots.help_documents_no_plots "--no-plots.*bench --study" --help)
+cli_case(plots.study_bad_samples_list "invalid input: --samples-list: .*'x'"
+         bench --study --samples-list 30,x --out ${out}/x)
+cli_exit(plots.bench_study_option_needs_study 2 bench --placements 2)

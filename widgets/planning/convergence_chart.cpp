@@ -1,0 +1,194 @@
+#include "widgets/planning/convergence_chart.hpp"
+
+#include <QChart>
+#include <QChartView>
+#include <QCheckBox>
+#include <QLegend>
+#include <QLineSeries>
+#include <QLogValueAxis>
+#include <QPen>
+#include <QVBoxLayout>
+#include <QValueAxis>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "widgets/planning/planner_runner.hpp"
+
+namespace cubeplan::widgets {
+
+ConvergenceChart::ConvergenceChart(QWidget* parent) : QWidget(parent) {
+  chart_ = new QChart;
+  chart_->setTitle(tr("Convergence"));
+  chart_->legend()->setAlignment(Qt::AlignBottom);
+  chart_->setMargins(QMargins(4, 4, 4, 4));
+
+  best_ = new QLineSeries;
+  best_->setName(tr("best cost"));
+  best_->setPointsVisible(true);
+  QPen bestPen(QColor(0x1f, 0x77, 0xb4));
+  bestPen.setWidthF(2.0);
+  best_->setPen(bestPen);
+  elite_ = new QLineSeries;
+  elite_->setName(tr("elite threshold γ"));
+  elite_->setPointsVisible(true);
+  QPen elitePen(QColor(0xff, 0x7f, 0x0e));
+  elitePen.setWidthF(1.5);
+  elitePen.setStyle(Qt::DashLine);
+  elite_->setPen(elitePen);
+  chart_->addSeries(best_);
+  chart_->addSeries(elite_);
+
+  x_ = new QValueAxis;
+  x_->setTitleText(tr("iteration"));
+  x_->setLabelFormat(QStringLiteral("%d"));
+  x_->setTickType(QValueAxis::TicksDynamic);  // whole iterations only
+  x_->setTickAnchor(1.0);
+  yLinear_ = makeLinearAxis();
+  chart_->addAxis(x_, Qt::AlignBottom);
+  chart_->addAxis(yLinear_, Qt::AlignLeft);
+  for (QLineSeries* s : {best_, elite_}) {
+    s->attachAxis(x_);
+    s->attachAxis(yLinear_);
+  }
+
+  view_ = new QChartView(chart_);
+  view_->setObjectName(QStringLiteral("chart"));
+  view_->setRenderHint(QPainter::Antialiasing);
+  view_->setMinimumSize(240, 180);
+  log_ = new QCheckBox(tr("log scale"));
+  log_->setObjectName(QStringLiteral("logScale"));
+  log_->setToolTip(tr("Logarithmic cost axis (iterations with a cost ≤ 0 are not drawn)"));
+  connect(log_, &QCheckBox::toggled, this, &ConvergenceChart::setLogScale);
+
+  auto* layout = new QVBoxLayout(this);
+  layout->setContentsMargins(0, 0, 0, 0);
+  layout->addWidget(view_, 1);
+  layout->addWidget(log_);
+  updateAxes();
+}
+
+QValueAxis* ConvergenceChart::makeLinearAxis() const {
+  auto* axis = new QValueAxis;
+  axis->setTitleText(tr("cost"));
+  axis->setLabelFormat(QStringLiteral("%g"));
+  return axis;
+}
+
+QLogValueAxis* ConvergenceChart::makeLogAxis() const {
+  auto* axis = new QLogValueAxis;
+  axis->setTitleText(tr("cost (log scale)"));
+  axis->setLabelFormat(QStringLiteral("%g"));
+  axis->setBase(10.0);
+  axis->setMinorTickCount(8);
+  return axis;
+}
+
+void ConvergenceChart::connectRunner(PlannerRunner* runner) {
+  connect(runner, &PlannerRunner::started, this, &ConvergenceChart::clear);
+  connect(runner, &PlannerRunner::progress, this, &ConvergenceChart::addIteration);
+}
+
+void ConvergenceChart::clear() {
+  stats_.clear();
+  rebuildSeries();
+}
+
+void ConvergenceChart::setIterations(const std::vector<planner::CrossEntropyStatistics>& it) {
+  stats_ = it;
+  rebuildSeries();
+}
+
+void ConvergenceChart::addIteration(const planner::CrossEntropyStatistics& s) {
+  stats_.push_back(s);
+  const double x = s.iteration + 1;
+  const bool log = logScale();
+  const auto drawable = [log](double v) { return std::isfinite(v) && (!log || v > 0.0); };
+  if (drawable(s.bestCost)) {
+    best_->append(x, s.bestCost);
+  }
+  if (drawable(s.eliteThreshold)) {
+    elite_->append(x, s.eliteThreshold);
+  }
+  updateAxes();
+}
+
+bool ConvergenceChart::logScale() const {
+  return log_->isChecked();
+}
+
+void ConvergenceChart::setLogScale(bool on) {
+  if (log_->isChecked() != on) {
+    log_->setChecked(on);  // re-enters through toggled
+    return;
+  }
+  if ((on && yLog_ != nullptr) || (!on && yLinear_ != nullptr)) {
+    return;
+  }
+  // A fresh axis of the other kind: a removed axis is not reliably erased from the chart.
+  QAbstractAxis* old = on ? static_cast<QAbstractAxis*>(yLinear_) : yLog_;
+  for (QLineSeries* s : {best_, elite_}) {
+    s->detachAxis(old);
+  }
+  chart_->removeAxis(old);
+  delete old;
+  yLinear_ = nullptr;
+  yLog_ = nullptr;
+  rebuildSeries();  // a log axis cannot show values <= 0: drop them first
+  QAbstractAxis* axis = on ? static_cast<QAbstractAxis*>(yLog_ = makeLogAxis())
+                           : static_cast<QAbstractAxis*>(yLinear_ = makeLinearAxis());
+  chart_->addAxis(axis, Qt::AlignLeft);
+  for (QLineSeries* s : {best_, elite_}) {
+    s->attachAxis(axis);
+  }
+  updateAxes();
+}
+
+void ConvergenceChart::rebuildSeries() {
+  const bool log = logScale();
+  const auto drawable = [log](double v) { return std::isfinite(v) && (!log || v > 0.0); };
+  QList<QPointF> best, elite;
+  for (const planner::CrossEntropyStatistics& s : stats_) {
+    const double x = s.iteration + 1;
+    if (drawable(s.bestCost)) {
+      best.append(QPointF(x, s.bestCost));
+    }
+    if (drawable(s.eliteThreshold)) {
+      elite.append(QPointF(x, s.eliteThreshold));
+    }
+  }
+  best_->replace(best);
+  elite_->replace(elite);
+  updateAxes();
+}
+
+void ConvergenceChart::updateAxes() {
+  double lo = std::numeric_limits<double>::infinity();
+  double hi = -lo;
+  for (QLineSeries* s : {best_, elite_}) {
+    for (const QPointF& p : s->points()) {
+      lo = std::min(lo, p.y());
+      hi = std::max(hi, p.y());
+    }
+  }
+  const int n = stats_.empty() ? 0 : stats_.back().iteration + 1;
+  x_->setRange(1.0, std::max(2, n));
+  x_->setTickInterval(std::max(1.0, std::ceil((std::max(2, n) - 1) / 10.0)));
+  if (yLog_ != nullptr) {
+    if (!(lo <= hi)) {
+      lo = 0.1;
+      hi = 1.0;
+    }
+    yLog_->setRange(lo / 1.25, hi * 1.25);
+  } else if (yLinear_ != nullptr) {
+    if (!(lo <= hi)) {
+      lo = 0.0;
+      hi = 1.0;
+    }
+    const double pad = hi > lo ? 0.05 * (hi - lo) : std::max(1e-9, 0.05 * std::abs(hi));
+    yLinear_->setRange(lo - pad, hi + pad);
+    yLinear_->applyNiceNumbers();  // round tick values
+  }
+}
+
+}  // namespace cubeplan::widgets

@@ -1,0 +1,63 @@
+#pragma once
+
+#include <QWidget>
+#include <vector>
+
+#include "planner/cross_entropy.hpp"
+#include "widgets/planning/plan_result.hpp"
+
+class QCheckBox;
+class QChart;
+class QChartView;
+class QLineSeries;
+class QLogValueAxis;
+class QValueAxis;
+
+namespace cubeplan::widgets {
+
+class PlannerRunner;
+
+/// Live convergence of a cross-entropy run: the best feasible cost so far and the elite
+/// threshold γ per iteration (iterations counted from 1), with a log-scale option for the
+/// cost axis. Iterations without a finite value (no feasible sample yet) leave a gap.
+/// Child object names: "chart" (the QChartView), "logScale".
+class ConvergenceChart : public QWidget {
+  Q_OBJECT
+
+ public:
+  explicit ConvergenceChart(QWidget* parent = nullptr);
+
+  /// Follows `runner`: cleared when a run starts, one point per progress() signal.
+  void connectRunner(PlannerRunner* runner);
+  /// Forgets every iteration (a new run).
+  void clear();
+  /// Replaces the curves with `iterations` (e.g. a finished plan's statistics).
+  void setIterations(const std::vector<planner::CrossEntropyStatistics>& iterations);
+  const std::vector<planner::CrossEntropyStatistics>& iterations() const { return stats_; }
+
+  void setLogScale(bool on);
+  bool logScale() const;
+  QChart* chart() const { return chart_; }
+
+ public slots:
+  /// Appends one iteration (PlannerRunner::progress).
+  void addIteration(const cubeplan::planner::CrossEntropyStatistics& statistics);
+
+ private:
+  QValueAxis* makeLinearAxis() const;
+  QLogValueAxis* makeLogAxis() const;
+  void rebuildSeries();
+  void updateAxes();
+
+  std::vector<planner::CrossEntropyStatistics> stats_;
+  QChartView* view_ = nullptr;
+  QChart* chart_ = nullptr;
+  QLineSeries* best_ = nullptr;
+  QLineSeries* elite_ = nullptr;
+  QValueAxis* x_ = nullptr;
+  QValueAxis* yLinear_ = nullptr;  // the cost axis: exactly one of these two is in the chart
+  QLogValueAxis* yLog_ = nullptr;
+  QCheckBox* log_ = nullptr;
+};
+
+}  // namespace cubeplan::widgets
