@@ -123,7 +123,7 @@ int runPlan(const PlanOptions& o) {
   watcher.join();
   std::signal(SIGINT, previous);
 
-  if (plan.waypoints.cols() == 0) {
+  if (!plan.timeline) {
     std::fprintf(stderr, "no feasible plan%s: no sample met every constraint\n",
                  plan.status == planner::PlanStatus::Cancelled ? " (cancelled)" : "");
     return plan.status == planner::PlanStatus::Cancelled ? kExitCancelled : kExitNoFeasiblePlan;
@@ -133,6 +133,7 @@ int runPlan(const PlanOptions& o) {
   nlohmann::ordered_json j;
   j["cubeplan_plan"] = 1;
   j["status"] = planner::toString(plan.status);
+  j["method"] = planner::toString(plan.method);
   j["scenario"] = scene::toJsonValue(s, o.outDir);
   const planner::Metrics& m = plan.metrics;
   j["metrics"] = {
@@ -156,9 +157,12 @@ int runPlan(const PlanOptions& o) {
                         {"angular_velocity", vec(first.state.w)}};
   nlohmann::ordered_json wps = nlohmann::ordered_json::array();
   for (int i = 0; i < plan.waypoints.cols(); ++i) {
-    const Eigen::Quaterniond q = planner::so3::toQuaternion(plan.waypointAttitudes[i]);
-    wps.push_back(
-        {{"position", vec(plan.waypoints.col(i))}, {"orientation", {q.w(), q.x(), q.y(), q.z()}}});
+    nlohmann::ordered_json w = {{"position", vec(plan.waypoints.col(i))}};
+    if (static_cast<std::size_t>(i) < plan.waypointAttitudes.size()) {  // not burn-coast
+      const Eigen::Quaterniond q = planner::so3::toQuaternion(plan.waypointAttitudes[i]);
+      w["orientation"] = {q.w(), q.x(), q.y(), q.z()};
+    }
+    wps.push_back(w);
   }
   j["waypoints"] = wps;
   nlohmann::ordered_json iters = nlohmann::ordered_json::array();
@@ -173,8 +177,8 @@ int runPlan(const PlanOptions& o) {
   }
   j["iterations"] = iters;
   const std::string planJson = j.dump(2) + "\n";
-  const std::string traj = planner::trajectoryCsv(*plan.generator, plan.motion, o.rate);
-  const std::string cmds = planner::commandsCsv(*plan.generator, plan.motion, o.rate);
+  const std::string traj = planner::trajectoryCsv(*plan.timeline, o.rate);
+  const std::string cmds = planner::commandsCsv(*plan.timeline, o.rate);
 
   std::filesystem::create_directories(o.outDir);
   scene::writeFileAtomically((std::filesystem::path(o.outDir) / "plan.json").string(), planJson);

@@ -23,22 +23,10 @@ void appendNumber(std::string& out, double v) {
   out += buf;
 }
 
-// Exact control of the motion at t, from the segment that contains (t − ε) when
-// `fromLeft`, so that an interval ending on a knot integrates the right polynomial.
-Wrench wrenchAt(const Motion& motion, double t, bool fromLeft) {
-  int seg = motion.position().segmentAt(t);
-  double h = t - seg * motion.segmentDuration();
-  if (fromLeft && seg > 0 && h <= 1e-12) {
-    --seg;
-    h = motion.segmentDuration();
-  }
-  return motion.atSegment(seg, h).wrench;
-}
-
 }  // namespace
 
-std::string trajectoryCsv(const TrajectoryGenerator& generator, const Motion& motion, double rate) {
-  const double T = generator.options().horizon;
+std::string trajectoryCsv(const PlannedMotion& motion, double rate) {
+  const double T = motion.duration();
   const int n = rowCount(T, rate);
   std::string out = "t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz\n";
   out.reserve(out.size() + static_cast<std::size_t>(n) * 200);
@@ -70,43 +58,22 @@ std::string trajectoryCsv(const TrajectoryGenerator& generator, const Motion& mo
   return out;
 }
 
-std::string commandsCsv(const TrajectoryGenerator& generator, const Motion& motion, double rate) {
-  const ThrusterLayout& layout = generator.layout();
-  const double T = generator.options().horizon;
+std::string commandsCsv(const PlannedMotion& motion, double rate) {
+  const ThrusterLayout& layout = motion.layout();
+  const double T = motion.duration();
   const int n = rowCount(T, rate);
   std::string out = "t,force_x,force_y,force_z,torque_x,torque_y,torque_z";
   for (const std::string& name : layout.actuatorNames()) {
     out += ',' + name;
   }
   out += '\n';
-  // 3-point Gauss–Legendre nodes and weights on [0, 1].
-  const double g = std::sqrt(0.6);
-  const double nodes[3] = {0.5 * (1.0 - g), 0.5, 0.5 * (1.0 + g)};
-  const double weights[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
   Eigen::VectorXd u(layout.actuatorCount());
   for (int k = 0; k < n; ++k) {
     const double t0 = k / rate;
     const double t1 = std::min((k + 1) / rate, T);
     Wrench mean;
     if (t1 > t0 + 1e-12) {
-      // Split the interval at a knot so each piece integrates one polynomial segment.
-      const double D = motion.segmentDuration();
-      const double knot = std::ceil(t0 / D - 1e-12) * D;
-      std::vector<std::pair<double, double>> pieces;
-      if (knot > t0 + 1e-12 && knot < t1 - 1e-12) {
-        pieces = {{t0, knot}, {knot, t1}};
-      } else {
-        pieces = {{t0, t1}};
-      }
-      for (const auto& [a, b] : pieces) {
-        for (int j = 0; j < 3; ++j) {
-          const double t = a + nodes[j] * (b - a);
-          const Wrench w = wrenchAt(motion, t, true);
-          const double f = weights[j] * (b - a) / (t1 - t0);
-          mean.force += f * w.force;
-          mean.torque += f * w.torque;
-        }
-      }
+      mean = motion.meanWrench(t0, t1);
     }
     Eigen::Matrix<double, 6, 1> w;
     w << mean.torque, mean.force;
@@ -128,6 +95,14 @@ std::string commandsCsv(const TrajectoryGenerator& generator, const Motion& moti
     out += '\n';
   }
   return out;
+}
+
+std::string trajectoryCsv(const TrajectoryGenerator& generator, const Motion& motion, double rate) {
+  return trajectoryCsv(SplineMotionView(generator, motion), rate);
+}
+
+std::string commandsCsv(const TrajectoryGenerator& generator, const Motion& motion, double rate) {
+  return commandsCsv(SplineMotionView(generator, motion), rate);
 }
 
 Wrench CommandSequence::at(double time) const {

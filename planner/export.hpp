@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "planner/inversion.hpp"
+#include "planner/planned_motion.hpp"
 
 /// Command-sequence and trajectory export (text; the caller writes files atomically).
 namespace cubeplan::planner {
@@ -10,14 +10,16 @@ namespace cubeplan::planner {
 /// `t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz` at `rate` Hz from 0 to T inclusive (the last
 /// row at T exactly): position and velocity in the frame, attitude body→frame as a unit
 /// quaternion with qw ≥ 0, ω in body axes.
+std::string trajectoryCsv(const PlannedMotion& motion, double rate);
 std::string trajectoryCsv(const TrajectoryGenerator& generator, const Motion& motion, double rate);
 
 /// `t,force_x,force_y,force_z,torque_x,torque_y,torque_z,<actuator names…>` at `rate` Hz:
 /// the body-frame control force and torque and each actuator's command. Every row holds
 /// until the next (zero-order hold, as an actuator executes it) and carries the mean of
-/// the exact control over its interval (3-point Gauss–Legendre per interval), so the
-/// impulse of each interval is reproduced; actuator commands are the allocation of that
-/// mean wrench. The last row, at T, holds zero: the plan ends there.
+/// the exact control over its interval (PlannedMotion::meanWrench), so the impulse of
+/// each interval is reproduced; actuator commands are the allocation of that mean
+/// wrench. The last row, at T, holds zero: the plan ends there.
+std::string commandsCsv(const PlannedMotion& motion, double rate);
 std::string commandsCsv(const TrajectoryGenerator& generator, const Motion& motion, double rate);
 
 /// Zero-order-hold control function reading the rows of commandsCsv() back (for checking

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "planner/burn_plan.hpp"
 #include "planner/errors.hpp"
 #include "planner/so3.hpp"
 
@@ -210,6 +211,41 @@ const char* toString(PlanStatus status) {
   return "unknown";
 }
 
+const char* toString(PlanMethod method) {
+  switch (method) {
+    case PlanMethod::Flatness:
+      return "flatness";
+    case PlanMethod::Inversion:
+      return "inversion";
+    case PlanMethod::BurnCoast:
+      return "burn_coast";
+  }
+  return "unknown";
+}
+
+void checkStartAndGoal(const PlanningProblem& problem, const Matrix3d& goalAttitude) {
+  if (!problem.collision) {
+    return;
+  }
+  const BoundaryConditions& boundary = problem.boundary;
+  const double c0 = problem.collision->clearance(boundary.start.R, boundary.start.x);
+  if (c0 < problem.constraints.clearance) {
+    throw InvalidInput("start.position",
+                       c0 < 0.0 ? "the vehicle at the start intersects an obstacle"
+                                : "the vehicle at the start is closer to an obstacle than "
+                                  "constraints.clearance");
+  }
+  // At the goal attitude as given (for a single-axis vehicle the desired one; the
+  // trajectory check covers the attitude the plan actually reaches).
+  const double cg = problem.collision->clearance(goalAttitude, boundary.goalPosition) -
+                    problem.constraints.clearance;
+  if (cg < 0.0) {
+    throw InvalidInput("goal.position",
+                       "the vehicle at the goal intersects an obstacle (or is closer than "
+                       "constraints.clearance): the goal is unreachable");
+  }
+}
+
 IterationPaths iterationPaths(const PlanningProblem& problem,
                               const CrossEntropyIteration& iteration) {
   const BoundaryConditions& b = problem.boundary;
@@ -306,6 +342,9 @@ int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, 
 Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer& observer,
           std::stop_token stop) {
   problem.validate();
+  if (problem.layout.mode() == ActuationMode::Underactuated) {
+    return planBurnCoast(problem, observer, stop);
+  }
   BoundaryConditions boundary = problem.boundary;
   if (problem.goalAttitudeFree && problem.layout.mode() != ActuationMode::SingleAxis) {
     boundary.goalAttitude = boundary.start.R;  // hold the attitude: no reason to turn
@@ -313,24 +352,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
   auto gen = std::make_shared<const TrajectoryGenerator>(
       problem.vehicle, problem.environment, problem.layout, boundary, problem.generator);
 
-  if (problem.collision) {
-    const double c0 = problem.collision->clearance(boundary.start.R, boundary.start.x);
-    if (c0 < problem.constraints.clearance) {
-      throw InvalidInput("start.position",
-                         c0 < 0.0 ? "the vehicle at the start intersects an obstacle"
-                                  : "the vehicle at the start is closer to an obstacle than "
-                                    "constraints.clearance");
-    }
-    // At the goal attitude as given (for a single-axis vehicle the desired one; the
-    // trajectory check covers the attitude the plan actually reaches).
-    const double cg = problem.collision->clearance(boundary.goalAttitude, boundary.goalPosition) -
-                      problem.constraints.clearance;
-    if (cg < 0.0) {
-      throw InvalidInput("goal.position",
-                         "the vehicle at the goal intersects an obstacle (or is closer than "
-                         "constraints.clearance): the goal is unreachable");
-    }
-  }
+  checkStartAndGoal(problem, boundary.goalAttitude);
 
   // Algorithm 1, steps 1–2: equally spaced waypoints, covariance covering the workspace.
   Eigen::Matrix3Xd positions;
@@ -376,6 +398,8 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
   const CrossEntropyResult result = optimizer.run(ce, stop);
 
   Plan out;
+  out.method = problem.layout.mode() == ActuationMode::SingleAxis ? PlanMethod::Flatness
+                                                                  : PlanMethod::Inversion;
   out.optimizerStatus = result.status;
   out.iterations = result.statistics;
   out.generator = gen;
@@ -386,6 +410,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
   }
   decodeWaypoints(result.bestZ, out.waypoints, out.waypointAttitudes);
   gen->generate(out.waypoints, out.waypointAttitudes, out.motion, out.trajectory);
+  out.timeline = makeSplineMotion(gen, out.motion);
   out.metrics = computeMetrics(*gen, out.trajectory);
   const Evaluation e = WaypointEvaluator::score(problem, *gen, out.trajectory, out.metrics, accel);
   out.cost = e.cost;

@@ -10,6 +10,7 @@
 #include "planner/cross_entropy.hpp"
 #include "planner/inversion.hpp"
 #include "planner/metrics.hpp"
+#include "planner/planned_motion.hpp"
 
 /// Planning (§V): cross-entropy optimisation of the waypoints z = (x_i, q_i), i = 1..m,
 /// z ∈ R^{7m}, each sample mapped to exact controls by the trajectory generator and
@@ -62,14 +63,25 @@ struct PlanningProblem {
 enum class PlanStatus { Planned, NoFeasiblePlan, Cancelled };
 const char* toString(PlanStatus status);
 
+/// How a plan was made, from the layout's actuation mode: Proposition 1 (SingleAxis),
+/// dynamics inversion (FullyActuated) or burn–coast (Underactuated, planner/burn_plan.hpp).
+enum class PlanMethod { Flatness, Inversion, BurnCoast };
+const char* toString(PlanMethod method);
+
 /// The result of planning: the best waypoints, their trajectory and controls.
 struct Plan {
   PlanStatus status = PlanStatus::NoFeasiblePlan;
+  PlanMethod method = PlanMethod::Flatness;
   CrossEntropyStatus optimizerStatus = CrossEntropyStatus::NoFeasible;
   Eigen::Matrix3Xd waypoints;
-  std::vector<Eigen::Matrix3d> waypointAttitudes;
+  std::vector<Eigen::Matrix3d> waypointAttitudes;  ///< empty for BurnCoast
+  /// The motion and its controls at any t, whatever the method: what exports, checks and
+  /// views use. Null when no plan was found.
+  std::shared_ptr<const PlannedMotion> timeline;
+  /// Flatness and Inversion only (null / empty for BurnCoast): the spline model.
   std::shared_ptr<const TrajectoryGenerator> generator;
   Motion motion;  ///< exact motion and controls at any t (refers to *generator)
+  /// Sampled at the control step h (states, body wrench, actuator commands).
   SampledTrajectory trajectory;
   Metrics metrics;
   double cost = std::numeric_limits<double>::infinity();
@@ -99,9 +111,15 @@ struct IterationPaths {
 IterationPaths iterationPaths(const PlanningProblem& problem,
                               const CrossEntropyIteration& iteration);
 
+/// Throws InvalidInput "start.position" / "goal.position" when the vehicle at the start
+/// pose, or at the goal position with `goalAttitude`, intersects an obstacle or is closer
+/// to one than constraints.clearance.
+void checkStartAndGoal(const PlanningProblem& problem, const Eigen::Matrix3d& goalAttitude);
+
 /// Checks the problem (InvalidInput naming the field, including a start or goal pose that
 /// intersects an obstacle) and runs the optimizer. `observer` sees every iteration;
-/// `stop` cancels within one sample's time and returns the best plan so far.
+/// `stop` cancels within one sample's time and returns the best plan so far. Layouts that
+/// are neither SingleAxis nor FullyActuated are planned by planBurnCoast.
 Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer& observer = {},
           std::stop_token stop = {});
 

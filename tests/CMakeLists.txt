@@ -52,8 +52,6 @@ cli_case(plan_reconfiguration_acsz "planned after 6 iterations.*wrote" plan reco
          --out ${out}/acsz --samples 300 --iterations 6 --seed 3)
 cli_case(plan_crater_t10 "planned after 6 iterations.*wrote" plan crater-t10
          --out ${out}/crater-t10 --samples 300 --iterations 6 --seed 3)
-cli_case(plan_vacco_is_refused "vehicle.thrusters: layout 'VACCO' is neither fully actuated"
-         plan reconfiguration-vacco --out ${out}/vacco --samples 50 --iterations 1)
 cli_case(malformed_json "malformed.json:4:38: invalid JSON" plan ${bad}/malformed.json --out ${out}/x)
 cli_case(missing_field "missing-goal.json: goal: required field is missing"
          plan ${bad}/missing-goal.json --out ${out}/x)
@@ -73,7 +71,8 @@ cli_exit(unknown_option 2 plan reconfiguration-t10 --out ${out}/x --bogus)
 # Every plannable built-in scenario: plan with a small sample count, then execute the
 # exported commands open loop (zero-order hold) from the first trajectory row and check
 # that the vehicle ends within the goal tolerances (1 cm, 1 mm/s).
-foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 crater-acsz crater-t10)
+foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 reconfiguration-vacco
+        crater-acsz crater-t10)
   add_test(NAME cli.builtin.${s}.plan
            COMMAND cubeplan-cli plan ${s} --out ${out}/builtin-${s} --samples 300
                    --iterations 8 --seed 5)
