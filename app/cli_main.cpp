@@ -28,12 +28,15 @@ const char* kUsage = R"(usage: cubeplan-cli <command> [options]
 
 Commands:
   plan SCENARIO --out DIR [--seed S] [--threads N] [--samples N] [--iterations N]
-            [--rate HZ]
+            [--rate HZ] [--epoch UTC]
             Plan the scenario (a JSON file, or the name of a built-in scenario; see
             `list`) with the cross-entropy optimizer, printing one line per
-            iteration. Writes DIR/plan.json, DIR/trajectory.csv and
-            DIR/commands.csv (at HZ, default 10) atomically. Ctrl-C stops the
-            optimizer and keeps the best plan found so far.
+            iteration. Writes atomically DIR/plan.json and, at HZ rows per second
+            (default 10), DIR/trajectory.csv, DIR/commands.csv and the CCSDS files
+            DIR/trajectory.oem (OEM 2.0) and DIR/attitude.aem (AEM 1.0). --epoch
+            gives the UTC time of t = 0 in the CCSDS files (YYYY-MM-DDThh:mm:ss[.f],
+            default 2000-01-01T00:00:00).
+            Ctrl-C stops the optimizer and keeps the best plan found so far.
   validate SCENARIO
             Load and check a scenario (and its meshes) without planning.
   list      List the built-in scenarios.
@@ -47,6 +50,9 @@ Commands:
             the first row of DIR/trajectory.csv with the scenario's equations of
             motion, and report how far from the goal it ends (exit 4 if outside
             the goal tolerances).
+  check DIR
+            Read DIR/trajectory.oem and DIR/attitude.aem back and compare every
+            row with DIR/trajectory.csv (exit 4 if they disagree).
   verify    Generate the built-in example trajectory for each thruster system,
             compute its controls by inversion, execute them open loop with the
             equations of motion and report the metrics and the tracking error.
@@ -61,9 +67,10 @@ Options:
   --version   show the version
 
 Exit codes: 0 success; 2 bad command line; 3 invalid input (scenario, mesh,
-option value, start or goal inside an obstacle); 4 verify or replay: a plan failed
-its open-loop check, violates a bound or misses the goal; 5 no feasible plan; 6 cancelled (the best
-plan so far is written when one exists).
+option value, start or goal inside an obstacle, malformed file); 4 verify, replay or
+check: a plan failed its open-loop check, violates a bound or misses the goal, or the
+exports disagree; 5 no feasible plan; 6 cancelled (the best plan so far is written
+when one exists).
 )";
 
 struct VerifyOptions {
@@ -243,6 +250,13 @@ int main(int argc, char** argv) {
       }
       return runReplay(args[1]);
     }
+    if (args[0] == "check") {
+      if (args.size() != 2) {
+        std::fputs("usage: cubeplan-cli check DIR\n", stderr);
+        return kExitUsage;
+      }
+      return runCheck(args[1]);
+    }
     if (args[0] == "bench") {
       int repetitions = 3;
       std::optional<int> threads;
@@ -284,6 +298,8 @@ int main(int argc, char** argv) {
           o.iterations = static_cast<int>(c.integer());
         } else if (a == "--rate") {
           o.rate = c.number();
+        } else if (a == "--epoch") {
+          o.epoch = c.value();
         } else if (!a.empty() && a[0] == '-') {
           std::fprintf(stderr, "cubeplan-cli plan: unknown option '%s'\n", a.c_str());
           return kExitUsage;

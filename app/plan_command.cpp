@@ -2,10 +2,12 @@
 #include "app/plan_command.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -13,6 +15,7 @@
 #include <stop_token>
 #include <thread>
 
+#include "planner/ccsds.hpp"
 #include "planner/dynamics.hpp"
 #include "planner/errors.hpp"
 #include "planner/export.hpp"
@@ -46,6 +49,62 @@ nlohmann::ordered_json vec(const Eigen::Vector3d& v) {
   return {v.x(), v.y(), v.z()};
 }
 
+// A KVN value from free text: printable ASCII, blanks as '_', "UNKNOWN" when empty.
+std::string kvnName(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    out += u > 0x20 && u < 0x7f && c != '=' ? c : '_';
+  }
+  return out.empty() ? "UNKNOWN" : out.substr(0, 80);
+}
+
+// The current time as a CCSDS UTC time tag (CREATION_DATE).
+std::string utcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
+  return buf;
+}
+
+// The OEM/AEM metadata of a plan of scenario `s`.
+planner::CcsdsMetadata ccsdsMetadata(const scene::Scenario& s, const std::string& epoch) {
+  planner::CcsdsMetadata m;
+  m.objectName = kvnName(s.name);
+  m.centerName = kvnName(s.name) + "_ORIGIN";
+  m.epoch = epoch;
+  m.creationDate = utcNow();
+  m.frame = planner::ccsdsFrameFor(s.environment.model);
+  m.comments.push_back(std::string("Planned by CubePlan ") + CUBEPLAN_VERSION + ", scenario " +
+                       kvnName(s.name) + ".");
+  char buf[160];
+  switch (s.environment.model) {
+    case planner::Environment::Model::Hcw:
+      std::snprintf(buf, sizeof buf,
+                    "HCW relative motion, orbit rate %.8g rad/s; CENTER_NAME is the scenario "
+                    "origin,",
+                    s.environment.orbitRate);
+      m.comments.push_back(buf);
+      m.comments.push_back("the reference point on the target's circular orbit.");
+      break;
+    case planner::Environment::Model::Gravity:
+      std::snprintf(buf, sizeof buf,
+                    "Constant gravity (%.6g, %.6g, %.6g) m/s**2 in the scenario axes; "
+                    "CENTER_NAME is",
+                    s.environment.gravity.x(), s.environment.gravity.y(),
+                    s.environment.gravity.z());
+      m.comments.push_back(buf);
+      m.comments.push_back("the scenario origin.");
+      break;
+    case planner::Environment::Model::None:
+      m.comments.push_back("No external force; CENTER_NAME is the scenario origin.");
+      break;
+  }
+  return m;
+}
+
 }  // namespace
 
 int runList() {
@@ -73,6 +132,7 @@ int runValidate(const std::string& path) {
 }
 
 int runPlan(const PlanOptions& o) {
+  planner::ccsdsSecondsBetween(o.epoch, o.epoch, "--epoch");  // reject a bad epoch up front
   scene::LoadResult loaded = loadScenarioOrBuiltin(o.scenario);
   scene::Scenario& s = loaded.scenario;
   for (const std::string& w : loaded.warnings) {
@@ -175,11 +235,29 @@ int runPlan(const PlanOptions& o) {
   const std::string planJson = j.dump(2) + "\n";
   const std::string traj = planner::trajectoryCsv(*plan.generator, plan.motion, o.rate);
   const std::string cmds = planner::commandsCsv(*plan.generator, plan.motion, o.rate);
+  // The CCSDS files carry the rows of trajectory.csv: t = k / rate from 0 to T, the last
+  // row at T exactly (as planner::trajectoryCsv samples; `check` compares them).
+  std::vector<double> times;
+  std::vector<planner::State> states;
+  {
+    const double T = plan.generator->options().horizon;
+    const int n = static_cast<int>(std::floor(T * o.rate + 1e-9)) + 1;
+    for (int k = 0; k < n; ++k) {
+      const double t = (k == n - 1 && std::abs(k / o.rate - T) < 1e-9) ? T : k / o.rate;
+      times.push_back(t);
+      states.push_back(plan.motion.at(t).state);
+    }
+  }
+  const planner::CcsdsMetadata meta = ccsdsMetadata(s, o.epoch);
+  const std::string oem = planner::oemText(times, states, meta);
+  const std::string aem = planner::aemText(times, states, meta);
 
   std::filesystem::create_directories(o.outDir);
   scene::writeFileAtomically((std::filesystem::path(o.outDir) / "plan.json").string(), planJson);
   scene::writeFileAtomically((std::filesystem::path(o.outDir) / "trajectory.csv").string(), traj);
   scene::writeFileAtomically((std::filesystem::path(o.outDir) / "commands.csv").string(), cmds);
+  scene::writeFileAtomically((std::filesystem::path(o.outDir) / "trajectory.oem").string(), oem);
+  scene::writeFileAtomically((std::filesystem::path(o.outDir) / "attitude.aem").string(), aem);
 
   std::printf("\n%s after %zu iterations: cost %.6g\n", planner::toString(plan.status),
               plan.iterations.size(), plan.cost);
@@ -187,7 +265,8 @@ int runPlan(const PlanOptions& o) {
   std::printf("  angular momentum change %.4f N m s (paper: 0.035)\n", m.angularMomentumChange);
   std::printf("  fuel %.4f N s, duration %.1f s, min clearance %.3f m, peak rate %.3f rad/s\n",
               m.fuel, m.duration, plan.minClearance, m.peakRate);
-  std::printf("wrote %s/{plan.json,trajectory.csv,commands.csv}\n", o.outDir.c_str());
+  std::printf("wrote %s/{plan.json,trajectory.csv,commands.csv,trajectory.oem,attitude.aem}\n",
+              o.outDir.c_str());
   switch (plan.status) {
     case planner::PlanStatus::Planned:
       return kExitOk;
@@ -260,6 +339,82 @@ int runReplay(const std::string& dir) {
       seq.t.size(), dx, s.goal.positionTolerance, dv, s.goal.velocityTolerance,
       ok ? "goal reached" : "GOAL MISSED");
   return ok ? kExitOk : kExitCheckFailed;
+}
+
+int runCheck(const std::string& dir) {
+  const std::filesystem::path d(dir);
+  const nlohmann::json plan = nlohmann::json::parse(readText(d / "plan.json"), nullptr, false);
+  if (plan.is_discarded() || !plan.contains("scenario")) {
+    throw planner::InvalidInput((d / "plan.json").string(), "is not a CubePlan plan file");
+  }
+  const scene::LoadResult loaded =
+      scene::parseScenario(plan["scenario"].dump(), (d / "plan.json").string(), d.string());
+  const planner::CcsdsFrame frame = planner::ccsdsFrameFor(loaded.scenario.environment.model);
+  const std::string csvPath = (d / "trajectory.csv").string();
+  std::istringstream csv(readText(csvPath));
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::array<double, 14>> rows;
+  for (int lineNo = 2; std::getline(csv, line); ++lineNo) {
+    if (line.empty())
+      continue;
+    std::array<double, 14> v{};
+    const char* p = line.c_str();
+    for (double& x : v) {
+      char* end = nullptr;
+      x = std::strtod(p, &end);
+      if (end == p) {
+        throw planner::InvalidInput(csvPath,
+                                    "line " + std::to_string(lineNo) + ": expected 14 numbers");
+      }
+      p = end + (*end == ',' ? 1 : 0);
+    }
+    rows.push_back(v);
+  }
+  const planner::OemEphemeris oem =
+      planner::parseOem(readText(d / "trajectory.oem"), (d / "trajectory.oem").string());
+  const planner::AemEphemeris aem =
+      planner::parseAem(readText(d / "attitude.aem"), (d / "attitude.aem").string());
+  std::vector<std::string> problems;
+  if (oem.frame != frame || aem.frame != frame) {
+    problems.push_back(std::string("the frame should be ") + planner::ccsdsFrameName(frame) +
+                       " for this scenario's environment");
+  }
+  if (oem.startTime != aem.startTime || oem.stopTime != aem.stopTime) {
+    problems.push_back("trajectory.oem and attitude.aem cover different time spans");
+  }
+  if (oem.t.size() != rows.size() || aem.t.size() != rows.size()) {
+    problems.push_back("row counts differ: trajectory.csv " + std::to_string(rows.size()) +
+                       ", trajectory.oem " + std::to_string(oem.t.size()) + ", attitude.aem " +
+                       std::to_string(aem.t.size()));
+  }
+  double dt = 0, dx = 0, dv = 0, dR = 0, dw = 0;
+  const std::size_t n = std::min({rows.size(), oem.t.size(), aem.t.size()});
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::array<double, 14>& r = rows[k];
+    const Eigen::Matrix3d R =
+        planner::so3::fromQuaternion(Eigen::Quaterniond(r[7], r[8], r[9], r[10]));
+    dt = std::max({dt, std::abs(oem.t[k] - r[0]), std::abs(aem.t[k] - r[0])});
+    dx = std::max(dx, (oem.position[k] - Eigen::Vector3d(r[1], r[2], r[3])).norm());
+    dv = std::max(dv, (oem.velocity[k] - Eigen::Vector3d(r[4], r[5], r[6])).norm());
+    dR = std::max(dR, planner::so3::angleBetween(aem.attitude[k], R));
+    dw = std::max(dw, (aem.rate[k] - Eigen::Vector3d(r[11], r[12], r[13])).norm());
+  }
+  // trajectory.csv holds 12 significant digits and the CCSDS time tags microseconds.
+  if (dt > 1e-6 || dx > 1e-9 || dv > 1e-9 || dR > 1e-9 || dw > 1e-9) {
+    problems.push_back("values differ from trajectory.csv");
+  }
+  std::printf(
+      "trajectory.oem (%s, %zu states) and attitude.aem (%zu attitudes), %s to %s %s, against "
+      "trajectory.csv (%zu rows):\n  largest differences: time %.1e s, position %.1e m, "
+      "velocity %.1e m/s, attitude %.1e rad, rate %.1e rad/s\n",
+      planner::ccsdsFrameName(oem.frame), oem.t.size(), aem.t.size(), oem.startTime.c_str(),
+      oem.stopTime.c_str(), oem.timeSystem.c_str(), rows.size(), dt, dx, dv, dR, dw);
+  for (const std::string& p : problems) {
+    std::printf("  %s\n", p.c_str());
+  }
+  std::printf("%s\n", problems.empty() ? "exports agree" : "EXPORTS DISAGREE");
+  return problems.empty() ? kExitOk : kExitCheckFailed;
 }
 
 int runBench(int repetitions, std::optional<int> threads) {

@@ -4,6 +4,8 @@
 #include <optional>
 #include <string>
 
+#include "planner/ccsds.hpp"
+
 namespace cubeplan::app {
 
 // Exit codes of cubeplan-cli (documented in --help and the README).
@@ -21,7 +23,8 @@ struct PlanOptions {
   std::optional<int> threads;
   std::optional<int> samples;
   std::optional<int> iterations;
-  double rate = 10.0;  ///< Hz of trajectory.csv and commands.csv
+  double rate = 10.0;  ///< Hz of trajectory.csv, commands.csv and the CCSDS files
+  std::string epoch = planner::kDefaultCcsdsEpoch;  ///< UTC of t = 0 in the CCSDS files
 };
 
 int runPlan(const PlanOptions& options);
@@ -31,6 +34,10 @@ int runList();
 /// DIR/trajectory.csv with the equations of motion of DIR/plan.json's scenario and
 /// reports the final distance to the goal; exit 0 within the goal tolerances, else 4.
 int runReplay(const std::string& dir);
+/// Reads DIR/trajectory.oem and DIR/attitude.aem back with the CCSDS readers and compares
+/// every row with DIR/trajectory.csv (times, positions, velocities, attitudes, rates, in
+/// the frame DIR/plan.json's environment calls for); exit 0 when they agree, else 4.
+int runCheck(const std::string& dir);
 /// Times the default scenario at the paper's settings (N = 1000, 11 iterations) and at
 /// the real-time settings (N = 250, 10 iterations), `repetitions` runs each with seeds
 /// 1..repetitions, and prints medians beside the paper's figures.

@@ -82,7 +82,21 @@ foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 crater-a
   add_test(NAME cli.builtin.${s}.replay COMMAND cubeplan-cli replay ${out}/builtin-${s})
   set_tests_properties(cli.builtin.${s}.replay PROPERTIES FIXTURES_REQUIRED plan-${s}
                        PASS_REGULAR_EXPRESSION "goal reached")
+  # The CCSDS files (trajectory.oem, attitude.aem) parse and carry trajectory.csv's rows.
+  add_test(NAME cli.builtin.${s}.ccsds COMMAND cubeplan-cli check ${out}/builtin-${s})
+  set_tests_properties(cli.builtin.${s}.ccsds PROPERTIES FIXTURES_REQUIRED plan-${s}
+                       PASS_REGULAR_EXPRESSION "exports agree")
 endforeach()
+add_test(NAME cli.ccsds_epoch.plan COMMAND cubeplan-cli plan reconfiguration-t10
+         --out ${out}/epoch --samples 100 --iterations 2 --rate 2 --epoch 2024-02-29T23:59:00)
+set_tests_properties(cli.ccsds_epoch.plan PROPERTIES FIXTURES_SETUP plan-epoch
+                     PASS_REGULAR_EXPRESSION "wrote")
+add_test(NAME cli.ccsds_epoch.check COMMAND cubeplan-cli check ${out}/epoch)
+set_tests_properties(cli.ccsds_epoch.check PROPERTIES FIXTURES_REQUIRED plan-epoch
+                     PASS_REGULAR_EXPRESSION
+                     "2024-02-29T23:59:00.000000 to 2024-03-01T00:01:00.000000.*exports agree")
+cli_case(bad_epoch "invalid input: --epoch: '2000-02-30T00:00:00' is not a CCSDS UTC time tag"
+         plan reconfiguration-t10 --out ${out}/x --epoch 2000-02-30T00:00:00)
 cli_case(bench_runs_both_settings "paper \\(N = 1000, 11 iterations\\).*3/3|paper \\(N = 1000, 11 iterations\\).*1/1"
          bench --repetitions 1)
 cli_case(free_horizon_is_refused "free-horizon.json: horizon.free: this version plans over a fixed horizon only"
