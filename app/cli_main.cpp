@@ -28,14 +28,17 @@ const char* kUsage = R"(usage: cubeplan-cli <command> [options]
 
 Commands:
   plan SCENARIO --out DIR [--seed S] [--threads N] [--samples N] [--iterations N]
-            [--rate HZ] [--epoch UTC]
+            [--rate HZ] [--epoch UTC] [--min-on-time S]
             Plan the scenario (a JSON file, or the name of a built-in scenario; see
             `list`) with the cross-entropy optimizer, printing one line per
             iteration. Writes atomically DIR/plan.json and, at HZ rows per second
             (default 10), DIR/trajectory.csv, DIR/commands.csv and the CCSDS files
             DIR/trajectory.oem (OEM 2.0) and DIR/attitude.aem (AEM 1.0). --epoch
             gives the UTC time of t = 0 in the CCSDS files (YYYY-MM-DDThh:mm:ss[.f],
-            default 2000-01-01T00:00:00).
+            default 2000-01-01T00:00:00). --min-on-time S adds one column per
+            thruster to commands.csv, <name>_on_time: PWM on-times (s from the row's
+            start, valve fully open) for valves whose shortest opening is S; they
+            carry each thruster's impulse to within one minimum impulse bit.
             Ctrl-C stops the optimizer and keeps the best plan found so far.
   validate SCENARIO
             Load and check a scenario (and its meshes) without planning.
@@ -300,6 +303,8 @@ int main(int argc, char** argv) {
           o.rate = c.number();
         } else if (a == "--epoch") {
           o.epoch = c.value();
+        } else if (a == "--min-on-time") {
+          o.minOnTime = c.number();
         } else if (!a.empty() && a[0] == '-') {
           std::fprintf(stderr, "cubeplan-cli plan: unknown option '%s'\n", a.c_str());
           return kExitUsage;

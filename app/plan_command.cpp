@@ -132,6 +132,9 @@ int runValidate(const std::string& path) {
 }
 
 int runPlan(const PlanOptions& o) {
+  if (o.minOnTime && !(*o.minOnTime > 0.0 && std::isfinite(*o.minOnTime))) {
+    throw planner::InvalidInput("--min-on-time", "must be a positive number of seconds");
+  }
   planner::ccsdsSecondsBetween(o.epoch, o.epoch, "--epoch");  // reject a bad epoch up front
   scene::LoadResult loaded = loadScenarioOrBuiltin(o.scenario);
   scene::Scenario& s = loaded.scenario;
@@ -238,7 +241,9 @@ int runPlan(const PlanOptions& o) {
   j["iterations"] = iters;
   const std::string planJson = j.dump(2) + "\n";
   const std::string traj = planner::trajectoryCsv(*plan.timeline, o.rate);
-  const std::string cmds = planner::commandsCsv(*plan.timeline, o.rate);
+  const std::string cmds =
+      o.minOnTime ? planner::commandsCsv(*plan.timeline, o.rate, planner::PwmOptions{*o.minOnTime})
+                  : planner::commandsCsv(*plan.timeline, o.rate);
   // The CCSDS files carry the rows of trajectory.csv: t = k / rate from 0 to T, the last
   // row at T exactly (as planner::trajectoryCsv samples; `check` compares them).
   std::vector<double> times;

@@ -23,7 +23,8 @@ struct PlanOptions {
   std::optional<int> threads;
   std::optional<int> samples;
   std::optional<int> iterations;
-  double rate = 10.0;  ///< Hz of trajectory.csv, commands.csv and the CCSDS files
+  std::optional<double> minOnTime;  ///< s: add PWM on-time columns to commands.csv
+  double rate = 10.0;               ///< Hz of trajectory.csv, commands.csv and the CCSDS files
   std::string epoch = planner::kDefaultCcsdsEpoch;  ///< UTC of t = 0 in the CCSDS files
 };
 

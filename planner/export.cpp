@@ -58,7 +58,9 @@ std::string trajectoryCsv(const PlannedMotion& motion, double rate) {
   return out;
 }
 
-std::string commandsCsv(const PlannedMotion& motion, double rate) {
+namespace {
+
+std::string commandRows(const PlannedMotion& motion, double rate, const PwmOptions* pwm) {
   const ThrusterLayout& layout = motion.layout();
   const double T = motion.duration();
   const int n = rowCount(T, rate);
@@ -66,8 +68,15 @@ std::string commandsCsv(const PlannedMotion& motion, double rate) {
   for (const std::string& name : layout.actuatorNames()) {
     out += ',' + name;
   }
+  const auto& thrusters = layout.thrusters();
+  if (pwm) {
+    for (const Thruster& t : thrusters) {
+      out += ',' + t.name + "_on_time";
+    }
+  }
   out += '\n';
   Eigen::VectorXd u(layout.actuatorCount());
+  std::vector<double> balance(thrusters.size(), 0.0);  // on-time owed to each valve, s
   for (int k = 0; k < n; ++k) {
     const double t0 = k / rate;
     const double t1 = std::min((k + 1) / rate, T);
@@ -92,13 +101,37 @@ std::string commandsCsv(const PlannedMotion& motion, double rate) {
       out += ',';
       appendNumber(out, u[i]);
     }
+    if (pwm) {
+      const double dt = std::max(t1 - t0, 0.0);
+      for (std::size_t i = 0; i < thrusters.size(); ++i) {
+        balance[i] += std::max(0.0, u[static_cast<Eigen::Index>(i)]) * dt / thrusters[i].maxThrust;
+        double on = 0.0;
+        if (balance[i] >= pwm->minOnTime && dt >= pwm->minOnTime) {
+          on = std::min(balance[i], dt);
+          balance[i] -= on;
+        }
+        out += ',';
+        appendNumber(out, on);
+      }
+    }
     out += '\n';
   }
   return out;
 }
 
+}  // namespace
+
 std::string trajectoryCsv(const TrajectoryGenerator& generator, const Motion& motion, double rate) {
   return trajectoryCsv(SplineMotionView(generator, motion), rate);
+}
+
+std::string commandsCsv(const PlannedMotion& motion, double rate) {
+  return commandRows(motion, rate, nullptr);
+}
+
+std::string commandsCsv(const PlannedMotion& motion, double rate, const PwmOptions& pwm) {
+  requirePositive(pwm.minOnTime, "pwm.min_on_time");
+  return commandRows(motion, rate, &pwm);
 }
 
 std::string commandsCsv(const TrajectoryGenerator& generator, const Motion& motion, double rate) {

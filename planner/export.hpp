@@ -20,6 +20,21 @@ std::string trajectoryCsv(const TrajectoryGenerator& generator, const Motion& mo
 /// each interval is reproduced; actuator commands are the allocation of that mean
 /// wrench. The last row, at T, holds zero: the plan ends there.
 std::string commandsCsv(const PlannedMotion& motion, double rate);
+
+/// Pulse-width modulation of the thrusters for valves that are either shut or fully open.
+struct PwmOptions {
+  /// Shortest opening a valve can make, s (its minimum impulse bit is this × its max
+  /// thrust); > 0.
+  double minOnTime = 0.01;
+};
+/// commandsCsv() with one more column per thruster, `<name>_on_time`: how long, from the
+/// start of the row, the valve is open at full thrust. The on-times carry the impulse of
+/// the thrust commands: each row's wanted impulse u·Δt/u_max (as an on-time) is added to
+/// a running balance; the valve opens for the balance when it reaches minOnTime (at most
+/// Δt), and what it could not deliver stays in the balance. So on every prefix of rows
+/// the delivered impulse differs from the commanded one by less than one minimum impulse
+/// bit per thruster, and every on-time is 0 or within [minOnTime, Δt].
+std::string commandsCsv(const PlannedMotion& motion, double rate, const PwmOptions& pwm);
 std::string commandsCsv(const TrajectoryGenerator& generator, const Motion& motion, double rate);
 
 /// Zero-order-hold control function reading the rows of commandsCsv() back (for checking

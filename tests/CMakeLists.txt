@@ -64,6 +64,16 @@ cli_case(start_inside_obstacle "start.position: the vehicle at the start interse
 cli_case(unreachable_goal "goal.position: .*the goal is unreachable"
          plan ${bad}/goal-inside.json --out ${out}/x)
 cli_exit(plan_ok 0 plan reconfiguration-t10 --out ${out}/t10 --samples 200 --iterations 4)
+add_test(NAME cli.pwm.plan COMMAND cubeplan-cli plan reconfiguration-t10 --out ${out}/pwm
+         --samples 200 --iterations 4 --min-on-time 0.02)
+set_tests_properties(cli.pwm.plan PROPERTIES FIXTURES_SETUP plan-pwm)
+add_test(NAME cli.pwm.header COMMAND ${CMAKE_COMMAND} -E cat ${out}/pwm/commands.csv)
+set_tests_properties(cli.pwm.header PROPERTIES FIXTURES_REQUIRED plan-pwm
+                     PASS_REGULAR_EXPRESSION ",t1_on_time,")
+add_test(NAME cli.pwm.replay COMMAND cubeplan-cli replay ${out}/pwm)
+set_tests_properties(cli.pwm.replay PROPERTIES FIXTURES_REQUIRED plan-pwm
+                     PASS_REGULAR_EXPRESSION "goal reached")
+cli_exit(pwm_bad_min_on_time 3 plan reconfiguration-t10 --out ${out}/x --min-on-time 0)
 cli_exit(malformed_json 3 plan ${bad}/malformed.json --out ${out}/x)
 cli_exit(start_inside_obstacle 3 plan ${bad}/start-inside.json --out ${out}/x)
 cli_exit(unknown_option 2 plan reconfiguration-t10 --out ${out}/x --bogus)

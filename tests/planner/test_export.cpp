@@ -100,3 +100,56 @@ TEST(Export, MalformedCommandFilesNameTheLine) {
   }
   EXPECT_THROW(cp::parseCommandsCsv("time,a\n"), cp::InvalidInput);
 }
+
+TEST(Export, PwmOnTimesCarryTheImpulseWithinOneMinimumBit) {
+  // A VACCO-like valve set driven by a smooth plan (T10 here: ten one-way thrusters).
+  const cp::ThrusterLayout layout = cp::ThrusterLayout::t10();
+  cp::BoundaryConditions bc;
+  bc.goalPosition = Vector3d(0.5, 0.2, -0.1);
+  cp::GeneratorOptions opt;
+  opt.horizon = 120.0;
+  opt.waypoints = 1;
+  auto gen = std::make_shared<const cp::TrajectoryGenerator>(cp::Vehicle{}, cp::Environment::hcw(),
+                                                             layout, bc, opt);
+  Eigen::Matrix3Xd wp(3, 1);
+  wp.col(0) = Vector3d(0.25, 0.3, 0.0);
+  std::vector<Matrix3d> att{Matrix3d::Identity()};
+  cp::Motion motion;
+  cp::SampledTrajectory traj;
+  gen->generate(wp, att, motion, traj);
+  const auto timeline = cp::makeSplineMotion(gen, motion);
+  const double rate = 10.0, minOn = 0.02;
+  const std::string plain = cp::commandsCsv(*timeline, rate);
+  const std::string pwm = cp::commandsCsv(*timeline, rate, cp::PwmOptions{minOn});
+  std::istringstream in(pwm);
+  std::string line;
+  std::getline(in, line);
+  const auto nThr = layout.thrusters().size();
+  const auto nAct = static_cast<std::size_t>(layout.actuatorCount());
+  EXPECT_NE(line.find(layout.thrusters()[0].name + "_on_time"), std::string::npos);
+  std::vector<double> commanded(nThr, 0.0), delivered(nThr, 0.0);
+  int rows = 0;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::istringstream cells(line);
+    for (std::string c; std::getline(cells, c, ',');) {
+      v.push_back(std::stod(c));
+    }
+    ASSERT_EQ(v.size(), 7 + nAct + nThr);
+    for (std::size_t i = 0; i < nThr; ++i) {
+      const double uMax = layout.thrusters()[i].maxThrust;
+      const double on = v[7 + nAct + i];
+      EXPECT_TRUE(on == 0.0 || (on >= minOn - 1e-12 && on <= 1.0 / rate + 1e-12)) << on;
+      commanded[i] += v[7 + i] / rate;
+      delivered[i] += on * uMax;
+      // On every prefix the delivered impulse trails the commanded one by < one bit.
+      EXPECT_LE(delivered[i], commanded[i] + 1e-12);
+      EXPECT_LT(commanded[i] - delivered[i], minOn * uMax + 1e-12);
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 1201);
+  // The wrench columns are those of the plain export: replay reads them unchanged.
+  EXPECT_EQ(cp::parseCommandsCsv(pwm).wrench.size(), cp::parseCommandsCsv(plain).wrench.size());
+  EXPECT_THROW((void)cp::commandsCsv(*timeline, rate, cp::PwmOptions{0.0}), cp::InvalidInput);
+}
