@@ -29,6 +29,11 @@ void requireRotation(const Matrix3d& R, const std::string& field) {
   }
 }
 
+// Samples at t_k = k h up to T, the last one at T exactly.
+int sampleCountOf(const GeneratorOptions& o) {
+  return static_cast<int>(std::ceil(o.horizon / o.controlStep - 1e-9)) + 1;
+}
+
 }  // namespace
 
 void BoundaryConditions::validate() const {
@@ -92,7 +97,16 @@ TrajectoryGenerator::TrajectoryGenerator(Vehicle vehicle, Environment environmen
                              "' is neither fully actuated nor a single thrust axis with "
                              "attitude control; dynamics inversion cannot follow a trajectory");
   }
-  sampleCount_ = static_cast<int>(std::ceil(options_.horizon / options_.controlStep - 1e-9)) + 1;
+  sampleCount_ = sampleCountOf(options_);
+}
+
+void TrajectoryGenerator::setHorizon(double horizon) {
+  GeneratorOptions o = options_;
+  o.horizon = horizon;
+  o.validate();
+  spline_.setHorizon(horizon);
+  options_ = o;
+  sampleCount_ = sampleCountOf(options_);
 }
 
 double TrajectoryGenerator::sampleTime(int k) const {

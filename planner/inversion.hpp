@@ -118,7 +118,8 @@ class Motion {
   std::vector<double> switches_;
 };
 
-/// Immutable model of the trajectory generation problem; safe to share between threads.
+/// Model of the trajectory generation problem. Its const member functions are safe to call
+/// concurrently, so one instance can be shared between threads; setHorizon() changes it.
 class TrajectoryGenerator {
  public:
   TrajectoryGenerator(Vehicle vehicle, Environment environment, ThrusterLayout layout,
@@ -132,6 +133,14 @@ class TrajectoryGenerator {
   bool flat() const { return flat_; }
   int sampleCount() const { return sampleCount_; }
   double sampleTime(int k) const;
+
+  /// Changes the horizon T (options().horizon) in place: the spline map is rescaled, not
+  /// refactorised, and nothing allocates, so a model owned by one thread can follow a
+  /// free horizon sample by sample. The generator is then exactly the one constructed
+  /// with that horizon. Motions fitted before must be refitted. Throws InvalidInput
+  /// naming "horizon" or "control_step" (GeneratorOptions::validate) and leaves the
+  /// generator unchanged. Not safe while another thread uses this generator.
+  void setHorizon(double horizon);
 
   /// Fits the curves through the waypoints. `attitudes` holds `waypoints` rotations.
   void fit(const Eigen::Ref<const Eigen::Matrix3Xd>& positions,

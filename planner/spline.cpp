@@ -129,7 +129,6 @@ PositionSplineModel::PositionSplineModel(int m, double T, Continuity continuity)
   }
   const int order = static_cast<int>(continuity);  // continuous derivatives at knots
   const int segments = m + 1;
-  delta_ = T / segments;
 
   // Minimal degrees: a cubic first segment and degree order + 1 after it, so that the
   // 4 boundary conditions plus 2 + order conditions per interior knot match the
@@ -184,15 +183,36 @@ PositionSplineModel::PositionSplineModel(int m, double T, Continuity continuity)
   }
   const Eigen::MatrixXd X = lu.solve(B);  // unknowns × data
 
-  // Back to local time h: a coefficient of s^j is a coefficient of h^j times Δ^j.
-  map_.setZero(data, kCoefficients * segments);
+  normalized_.setZero(data, kCoefficients * segments);
   for (int k = 0; k < segments; ++k) {
-    double scale = 1.0;  // Δ^−j
     for (int j = 0; j <= degree(k); ++j) {
       const int u = offset[static_cast<std::size_t>(k)] + j;
       for (int d = 0; d < data; ++d) {
-        const double velocityScale = (d == 1 || d == m + 3) ? delta_ : 1.0;
-        map_(d, kCoefficients * k + j) = X(u, d) * velocityScale * scale;
+        normalized_(d, kCoefficients * k + j) = X(u, d);
+      }
+    }
+  }
+  map_.setZero(data, kCoefficients * segments);
+  setHorizon(T);
+}
+
+void PositionSplineModel::setHorizon(double T) {
+  if (!std::isfinite(T) || !(T > 0.0)) {
+    throw InvalidInput("horizon", "must be finite and positive");
+  }
+  horizon_ = T;
+  delta_ = T / (m_ + 1);
+  // Back to local time h: a coefficient of s^j is a coefficient of h^j times Δ^j, and the
+  // velocity data enter as Δ v (powers above a segment's degree stay zero).
+  const auto data = normalized_.rows();
+  for (int k = 0; k <= m_; ++k) {
+    const int degree = k == 0 ? 3 : static_cast<int>(continuity_) + 1;
+    double scale = 1.0;  // Δ^−j
+    for (int j = 0; j <= degree; ++j) {
+      for (Eigen::Index d = 0; d < data; ++d) {
+        const double velocityScale = (d == 1 || d == m_ + 3) ? delta_ : 1.0;
+        map_(d, kCoefficients * k + j) =
+            normalized_(d, kCoefficients * k + j) * velocityScale * scale;
       }
       scale /= delta_;
     }

@@ -62,8 +62,8 @@ class PositionCurve {
   double horizon_ = 0.0;
 };
 
-/// Immutable precomputed interpolation map for a given (m, T, continuity); safe to
-/// share between threads. fit() is one small dense product and does not allocate
+/// Precomputed interpolation map for a given (m, T, continuity); const member functions
+/// are safe to call concurrently. fit() is one small dense product and does not allocate
 /// when `out` is reused with the same segment count.
 class PositionSplineModel {
  public:
@@ -79,6 +79,13 @@ class PositionSplineModel {
   double segmentDuration() const { return delta_; }
   Continuity continuity() const { return continuity_; }
 
+  /// Changes the horizon to T without refactorising: the interpolation system is solved
+  /// once in normalised time, and the map for any T is that solution scaled by powers of
+  /// Δ = T/(m+1) (a few hundred multiplications, no allocation). The result is bit for bit
+  /// the map the constructor builds for T. Throws InvalidInput("horizon") like the
+  /// constructor. Not safe while another thread uses this model.
+  void setHorizon(double T);
+
   /// Fits the curve; waypoints is 3×m. Throws InvalidInput naming the field ("x0",
   /// "v0", "waypoints", "xg", "vg") for non-finite values or a wrong waypoint count.
   void fit(const Eigen::Vector3d& x0, const Eigen::Vector3d& v0,
@@ -93,9 +100,13 @@ class PositionSplineModel {
   double horizon_;
   double delta_;
   Continuity continuity_;
+  using Map = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  // The same layout as map_, in normalised time (weights of the coefficients of s^j,
+  // s = h/Δ, with the velocity data pre-multiplied by Δ): independent of T.
+  Map normalized_;
   // Row j: data item j (x0, v0, x_1..x_m, xg, vg); columns 5k..5k+4: the weights of
   // that item in the coefficients of h^0..h^4 on segment k.
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> map_;
+  Map map_;
 };
 
 }  // namespace cubeplan::planner

@@ -256,3 +256,39 @@ TEST(InversionBadInput, MessagesNameTheField) {
       },
       "vehicle.thrusters");
 }
+
+TEST(TrajectoryGenerator, SetHorizonGeneratesWhatTheGeneratorBuiltForThatHorizonDoes) {
+  std::mt19937_64 rng(5);
+  for (const cp::ThrusterLayout& layout :
+       {cp::ThrusterLayout::acsPlusZ(), cp::ThrusterLayout::t10(),
+        cp::ThrusterLayout::acsPlusMinusX()}) {
+    const RandomMotion r = randomMotion(rng, 3, 0.1);
+    cp::GeneratorOptions o;
+    o.horizon = 300.0;
+    o.waypoints = 3;
+    cp::TrajectoryGenerator moved(cp::Vehicle{}, cp::Environment::hcw(), layout, r.bc, o);
+    for (const double T : {90.0, 412.5, 300.0}) {
+      moved.setHorizon(T);
+      o.horizon = T;
+      const cp::TrajectoryGenerator built(cp::Vehicle{}, cp::Environment::hcw(), layout, r.bc, o);
+      EXPECT_EQ(moved.options().horizon, T);
+      ASSERT_EQ(moved.sampleCount(), built.sampleCount());
+      cp::Motion ma, mb;
+      cp::SampledTrajectory a, b;
+      moved.generate(r.positions, r.attitudes, ma, a);
+      built.generate(r.positions, r.attitudes, mb, b);
+      EXPECT_EQ(a.commands, b.commands) << layout.name() << ", T = " << T;
+      EXPECT_EQ(a.points.back().t, T);
+      EXPECT_EQ(a.points.back().state.x, b.points.back().state.x);
+    }
+    // A horizon shorter than the control step is refused and changes nothing.
+    try {
+      moved.setHorizon(0.1);
+      FAIL() << "accepted";
+    } catch (const cp::InvalidInput& e) {
+      EXPECT_EQ(e.field(), "control_step");
+    }
+    EXPECT_EQ(moved.options().horizon, 300.0);
+    EXPECT_EQ(moved.sampleCount(), 601);
+  }
+}

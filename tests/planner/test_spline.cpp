@@ -268,3 +268,29 @@ TEST(Spline, BadInputThrowsNamingTheField) {
   expectInvalid([&] { c.evalInSegment(-1, 0.0, out, 2); }, "segment");
   expectInvalid([&] { PositionCurve().eval(0.0); }, "segment");
 }
+
+TEST(PositionSplineModel, SetHorizonIsTheModelConstructedForThatHorizon) {
+  // A free horizon moves one model from T to T sample by sample: the rescaled map must be
+  // the constructed one exactly, whatever horizons it went through before.
+  std::mt19937_64 rng(11);
+  for (const Continuity cont : {Continuity::C2, Continuity::C3}) {
+    for (const int m : {0, 1, 4, 9}) {
+      const Data d = randomData(m, rng);
+      PositionSplineModel moved(m, 300.0, cont);
+      for (const double T : {47.5, 600.0, 0.5, 123.25}) {
+        moved.setHorizon(T);
+        const PositionSplineModel built(m, T, cont);
+        EXPECT_EQ(moved.horizon(), T);
+        EXPECT_EQ(moved.segmentDuration(), built.segmentDuration());
+        const PositionCurve a = moved.fit(d.x0, d.v0, d.waypoints, d.xg, d.vg);
+        const PositionCurve b = built.fit(d.x0, d.v0, d.waypoints, d.xg, d.vg);
+        for (int k = 0; k <= m; ++k) {
+          EXPECT_EQ(a.coefficients(k), b.coefficients(k)) << "m = " << m << ", T = " << T;
+        }
+      }
+      EXPECT_THROW(moved.setHorizon(0.0), InvalidInput);
+      EXPECT_THROW(moved.setHorizon(std::numeric_limits<double>::quiet_NaN()), InvalidInput);
+      EXPECT_EQ(moved.horizon(), 123.25);  // a rejected horizon changes nothing
+    }
+  }
+}
