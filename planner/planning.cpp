@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
+#include <optional>
 #include <string>
 
 #include "planner/errors.hpp"
@@ -54,17 +57,79 @@ AccelerationBounds accelerationBounds(const Vehicle& v, const ThrusterLayout& la
   return b;
 }
 
+std::string seconds(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g s", v);
+  return buf;
+}
+
+// The horizons a free-horizon plan may take: T_k = k·h for whole k in [lo, hi], the
+// multiples of the control step within [min, max] (and at least one step).
+class HorizonGrid {
+ public:
+  HorizonGrid(const HorizonRange& range, double step)
+      : range_(range),
+        step_(step),
+        lo_(std::max(1.0, std::ceil(range.min / step - 1e-9))),
+        hi_(std::floor(range.max / step + 1e-9)) {}
+
+  bool empty() const { return !(hi_ >= lo_); }
+  long size() const { return empty() ? 0 : static_cast<long>(hi_ - lo_) + 1; }
+  double at(long i) const { return value(lo_ + static_cast<double>(i)); }  // i ∈ [0, size)
+  long indexOf(double T) const {  // of the nearest grid horizon
+    return static_cast<long>(std::clamp(std::round(T / step_), lo_, hi_) - lo_);
+  }
+  double lowest() const { return value(lo_); }
+  double highest() const { return value(hi_); }
+
+  // The grid horizon nearest to T after folding T into [lowest, highest] by reflection at
+  // the ends (a sample beyond an end lands as far inside it, so the sampling density
+  // near a bound does not pile up on the bound itself).
+  double snap(double T) const {
+    const double a = lowest(), b = highest(), w = b - a;
+    if (!std::isfinite(T) || !(w > 0.0)) {
+      return std::isfinite(T) ? a : value(std::round(0.5 * (lo_ + hi_)));
+    }
+    double u = std::fmod(T - a, 2.0 * w);
+    if (u < 0.0) {
+      u += 2.0 * w;
+    }
+    if (u > w) {
+      u = 2.0 * w - u;
+    }
+    return at(indexOf(a + u));
+  }
+
+ private:
+  // k·h, kept within [min, max] against rounding of the tolerant ceil/floor above.
+  double value(double k) const { return std::clamp(k * step_, range_.min, range_.max); }
+
+  HorizonRange range_;
+  double step_;
+  double lo_, hi_;  // whole numbers, as doubles
+};
+
 class WaypointEvaluator final : public SampleEvaluator {
  public:
-  WaypointEvaluator(const PlanningProblem& p, const TrajectoryGenerator& g,
-                    const AccelerationBounds& a)
-      : problem_(p), gen_(g), accel_(a) {}
+  // `base` is the model at the fixed horizon, or, with `grid`, at the initial guess of a
+  // free one: then every sample is generated at its own T = z(7m) by this evaluator's
+  // copy of the model, moved to T when T changes (setHorizon rescales the spline map:
+  // well under a microsecond, no allocation, exactly the model constructed for T, so the
+  // evaluation is a function of z alone whatever the thread evaluated before).
+  WaypointEvaluator(const PlanningProblem& p, const TrajectoryGenerator& base,
+                    const AccelerationBounds& a, const HorizonGrid* grid)
+      : problem_(p), base_(base), accel_(a), grid_(grid) {
+    if (grid_ != nullptr) {
+      own_.emplace(base);
+    }
+  }
 
   Evaluation evaluate(const Eigen::VectorXd& z) override {
+    const TrajectoryGenerator& gen = generatorFor(z);
     decodeWaypoints(z, positions_, attitudes_);
-    gen_.generate(positions_, attitudes_, motion_, traj_);
-    const Metrics m = computeMetrics(gen_, traj_);
-    return score(problem_, gen_, traj_, m, accel_);
+    gen.generate(positions_, attitudes_, motion_, traj_);
+    const Metrics m = computeMetrics(gen, traj_);
+    return score(problem_, gen, traj_, m, accel_);
   }
 
   static Evaluation score(const PlanningProblem& problem, const TrajectoryGenerator& gen,
@@ -154,14 +219,108 @@ class WaypointEvaluator final : public SampleEvaluator {
   }
 
  private:
+  const TrajectoryGenerator& generatorFor(const Eigen::VectorXd& z) {
+    if (grid_ == nullptr) {
+      return base_;
+    }
+    const double T = grid_->snap(z[z.size() - 1]);
+    if (own_->options().horizon != T) {
+      own_->setHorizon(T);
+    }
+    return *own_;
+  }
+
   const PlanningProblem& problem_;
-  const TrajectoryGenerator& gen_;
+  const TrajectoryGenerator& base_;
   AccelerationBounds accel_;
+  const HorizonGrid* grid_;
+  std::optional<TrajectoryGenerator> own_;
   Eigen::Matrix3Xd positions_;
   std::vector<Matrix3d> attitudes_;
   Motion motion_;
   SampledTrajectory traj_;
 };
+
+// The optimizer's ranking: feasible before infeasible; feasible by cost, infeasible by
+// violation, then cost (NaN violations and non-finite costs rank last, as there).
+bool better(const Evaluation& a, const Evaluation& b) {
+  auto violation = [](const Evaluation& e) {
+    return std::isnan(e.violation) ? std::numeric_limits<double>::infinity() : e.violation;
+  };
+  auto cost = [](const Evaluation& e) {
+    return std::isfinite(e.cost) ? e.cost : std::numeric_limits<double>::infinity();
+  };
+  const bool fa = violation(a) <= 0.0, fb = violation(b) <= 0.0;
+  if (fa != fb) {
+    return fa;
+  }
+  if (!fa && violation(a) != violation(b)) {
+    return violation(a) < violation(b);
+  }
+  return cost(a) < cost(b);
+}
+
+// Line search of a free horizon after the optimizer: with the best waypoints fixed, the
+// grid horizon that ranks best. The cross-entropy run locates the region of T but, its
+// distribution narrowing with the waypoints', seldom lands on the best T for those
+// waypoints (e.g. the shortest feasible T when time dominates the cost, or max when
+// fuel does). Every grid point when there are at most 64, else 33 evenly spaced points
+// and a golden-section search over the grid between the neighbours of the best of them.
+// `z` and `best` change only for a strictly better candidate, so the plan never gets
+// worse. Deterministic (a function of z); returns early when `stop` is triggered.
+void refineHorizon(const HorizonGrid& grid, SampleEvaluator& evaluator, Eigen::VectorXd& z,
+                   Evaluation& best, const std::stop_token& stop) {
+  Eigen::VectorXd candidate = z;
+  const Eigen::Index t = z.size() - 1;
+  auto probe = [&](long i) {
+    candidate[t] = grid.at(i);
+    const Evaluation e = evaluator.evaluate(candidate);
+    if (better(e, best)) {
+      best = e;
+      z[t] = candidate[t];
+    }
+    return e;
+  };
+  const long n = grid.size();
+  const long current = grid.indexOf(z[t]);
+  auto scan = [&](long from, long to) {
+    for (long i = from; i <= to && !stop.stop_requested(); ++i) {
+      if (i != current) {
+        probe(i);
+      }
+    }
+  };
+  if (n <= 64) {
+    scan(0, n - 1);
+    return;
+  }
+  constexpr long kCoarse = 33;
+  const long spacing = (n - 1 + kCoarse - 2) / (kCoarse - 1);  // ⌈(n − 1)/32⌉
+  for (long i = 0; i < n - 1 && !stop.stop_requested(); i += spacing) {
+    probe(i);
+  }
+  if (!stop.stop_requested()) {
+    probe(n - 1);
+  }
+  // Golden section on the bracket around the best so far, assuming the ranking is
+  // unimodal there; every probe can become the best.
+  const long c = grid.indexOf(z[t]);
+  long lo = std::max(0L, c - spacing), hi = std::min(n - 1, c + spacing);
+  const double r = 0.5 * (std::sqrt(5.0) - 1.0);
+  while (hi - lo > 2 && !stop.stop_requested()) {
+    const double span = static_cast<double>(hi - lo);
+    const long a = lo + std::max(1L, std::lround((1.0 - r) * span));
+    const long b = std::max(a + 1, lo + std::lround(r * span));  // lo < a < b ≤ hi
+    const Evaluation ea = probe(a);
+    const Evaluation eb = probe(b);
+    if (better(ea, eb)) {
+      hi = b - 1;
+    } else {
+      lo = a + 1;
+    }
+  }
+  scan(lo, hi);
+}
 
 }  // namespace
 
@@ -195,6 +354,27 @@ void PlanningProblem::validate() const {
   }
   if (generator.waypoints < 1) {
     throw InvalidInput("planner.waypoints", "planning needs at least one waypoint");
+  }
+  if (freeHorizon) {
+    const HorizonRange& r = *freeHorizon;
+    requireNonNegative(r.min, "horizon.min");
+    requirePositive(r.max, "horizon.max");
+    if (r.min > r.max) {
+      throw InvalidInput("horizon.min", "must not exceed horizon.max = " + seconds(r.max) +
+                                            ", got " + seconds(r.min));
+    }
+    if (generator.horizon < r.min || generator.horizon > r.max) {
+      throw InvalidInput("horizon.duration", "the initial guess must lie within [min, max] = [" +
+                                                 seconds(r.min) + ", " + seconds(r.max) +
+                                                 "], got " + seconds(generator.horizon));
+    }
+    if (HorizonGrid(r, generator.controlStep).empty()) {
+      throw InvalidInput(
+          "horizon.max",
+          "the range [min, max] = [" + seconds(r.min) + ", " + seconds(r.max) +
+              "] holds no whole number of control steps (h = " + seconds(generator.controlStep) +
+              "); widen it or shorten planner.control_step");
+    }
   }
 }
 
@@ -244,7 +424,7 @@ IterationPaths iterationPaths(const PlanningProblem& problem,
 
 void decodeWaypoints(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
                      std::vector<Matrix3d>& attitudes) {
-  const auto m = static_cast<int>(z.size() / 7);
+  const auto m = static_cast<int>(z.size() / 7);  // a trailing T is not a whole waypoint
   positions.resize(3, m);
   attitudes.resize(m);
   for (int i = 0; i < m; ++i) {
@@ -337,18 +517,39 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
   std::vector<Matrix3d> attitudes;
   gen->straightLineWaypoints(positions, attitudes);
   CrossEntropyProblem ce;
-  ce.initialMean = encodeWaypoints(positions, attitudes);
   const int m = problem.generator.waypoints;
+  // A free horizon is the last coordinate, after the 7m waypoint coordinates (which
+  // iterationPaths and decodeWaypoints read), on the grid of whole control steps.
+  std::optional<HorizonGrid> grid;
+  if (problem.freeHorizon) {
+    grid.emplace(*problem.freeHorizon, problem.generator.controlStep);
+  }
+  const int n = 7 * m + (grid ? 1 : 0);
+  ce.initialMean.resize(n);
+  ce.initialMean.head(7 * m) = encodeWaypoints(positions, attitudes);
   const double span = (boundary.goalPosition - boundary.start.x).norm();
   const double sigma =
       problem.positionSpread > 0.0 ? problem.positionSpread : 0.5 * std::max(0.5, span);
-  Eigen::VectorXd diag(7 * m);
+  Eigen::VectorXd diag(n);
   for (int i = 0; i < m; ++i) {
     diag.segment<3>(7 * i).setConstant(sigma * sigma);
     diag.segment<4>(7 * i + 3).setConstant(problem.attitudeSpread * problem.attitudeSpread);
   }
+  if (grid) {
+    // Mean: the guess; σ: half the distance from it to the farther end of the range, so
+    // that ±2σ reaches both ends (at least one control step).
+    const double guess = grid->snap(problem.generator.horizon);
+    const double sigmaT = std::max(0.5 * std::max(guess - grid->lowest(), grid->highest() - guess),
+                                   problem.generator.controlStep);
+    ce.initialMean[n - 1] = guess;
+    diag[n - 1] = sigmaT * sigmaT;
+  }
   ce.initialCovariance = diag.asDiagonal();
-  ce.project = [m](Eigen::VectorXd& z, const Eigen::VectorXd& mean) {
+  const HorizonGrid* gridPtr = grid ? &*grid : nullptr;
+  ce.project = [m, gridPtr](Eigen::VectorXd& z, const Eigen::VectorXd& mean) {
+    if (gridPtr != nullptr) {
+      z[z.size() - 1] = gridPtr->snap(z[z.size() - 1]);
+    }
     for (int i = 0; i < m; ++i) {
       auto q = z.segment<4>(7 * i + 3);
       const double n = q.norm();
@@ -367,8 +568,8 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
                          std::min(problem.constraints.maxRate, problem.layout.maxRate()));
   const PlanningProblem* pp = &problem;
   const TrajectoryGenerator* g = gen.get();
-  ce.makeEvaluator = [pp, g, accel]() -> std::unique_ptr<SampleEvaluator> {
-    return std::make_unique<WaypointEvaluator>(*pp, *g, accel);
+  ce.makeEvaluator = [pp, g, accel, gridPtr]() -> std::unique_ptr<SampleEvaluator> {
+    return std::make_unique<WaypointEvaluator>(*pp, *g, accel, gridPtr);
   };
 
   CrossEntropyOptimizer optimizer(problem.optimizer);
@@ -384,7 +585,19 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
                                                                 : PlanStatus::NoFeasiblePlan;
     return out;
   }
-  decodeWaypoints(result.bestZ, out.waypoints, out.waypointAttitudes);
+  Eigen::VectorXd bestZ = result.bestZ;
+  if (grid) {
+    if (result.status != CrossEntropyStatus::Cancelled) {
+      Evaluation best = result.best;
+      refineHorizon(*grid, *ce.makeEvaluator(), bestZ, best, stop);
+    }
+    GeneratorOptions o = problem.generator;  // the model at the chosen horizon
+    o.horizon = grid->snap(bestZ[n - 1]);
+    gen = std::make_shared<const TrajectoryGenerator>(problem.vehicle, problem.environment,
+                                                      problem.layout, boundary, o);
+    out.generator = gen;
+  }
+  decodeWaypoints(bestZ, out.waypoints, out.waypointAttitudes);
   gen->generate(out.waypoints, out.waypointAttitudes, out.motion, out.trajectory);
   out.metrics = computeMetrics(*gen, out.trajectory);
   const Evaluation e = WaypointEvaluator::score(problem, *gen, out.trajectory, out.metrics, accel);
@@ -396,8 +609,8 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
           std::min(out.minClearance, problem.collision->clearance(p.state.R, p.state.x));
     }
   }
-  if (result.status == CrossEntropyStatus::Cancelled) {
-    out.status = PlanStatus::Cancelled;
+  if (result.status == CrossEntropyStatus::Cancelled || (grid && stop.stop_requested())) {
+    out.status = PlanStatus::Cancelled;  // (a stop during the horizon's line search too)
   } else {
     out.status = e.feasible() ? PlanStatus::Planned : PlanStatus::NoFeasiblePlan;
   }

@@ -12,8 +12,10 @@
 #include "planner/metrics.hpp"
 
 /// Planning (§V): cross-entropy optimisation of the waypoints z = (x_i, q_i), i = 1..m,
-/// z ∈ R^{7m}, each sample mapped to exact controls by the trajectory generator and
-/// scored by its cost; samples that violate a constraint are discarded by the optimizer.
+/// z ∈ R^{7m} (with a free horizon, z = (x_i, q_i, T) ∈ R^{7m+1}: the duration is the last
+/// coordinate and is optimised jointly with the waypoints), each sample mapped to exact
+/// controls by the trajectory generator and scored by its cost; samples that violate a
+/// constraint are discarded by the optimizer.
 namespace cubeplan::planner {
 
 /// A cone on a body axis: `sensor` (body) against `axis` (frame), half-angle in rad.
@@ -38,6 +40,12 @@ struct PlanningConstraints {
   void validate() const;
 };
 
+/// A free horizon: the planner chooses T in [min, max], s.
+struct HorizonRange {
+  double min = 0.0;  ///< ≥ 0 (T is at least one control step in any case)
+  double max = 0.0;  ///< ≥ min
+};
+
 struct PlanningProblem {
   Vehicle vehicle;
   Environment environment;
@@ -45,6 +53,11 @@ struct PlanningProblem {
   BoundaryConditions boundary;
   bool goalAttitudeFree = true;  ///< fully actuated: hold the start attitude at the goal
   GeneratorOptions generator;    ///< horizon T, waypoints m, control step h
+  /// Set: T is free in [min, max] and optimised with the waypoints, `generator.horizon`
+  /// is the initial guess (within the range). The chosen T is a whole number of control
+  /// steps k·h (so every control interval is h long and the plan ends on the sample grid);
+  /// the range must contain one. Unset: T = generator.horizon.
+  std::optional<HorizonRange> freeHorizon;
   PlanningConstraints constraints;
   CostModel cost = CostModel::ThrustTorque;
   double lambda = 1.0;                              ///< weight of fuel in TimeFuel
@@ -56,6 +69,8 @@ struct PlanningProblem {
   double positionSpread = 0.0;
   double attitudeSpread = 0.3;  ///< of each quaternion component
 
+  /// InvalidInput naming the field; for a free horizon "horizon.min", "horizon.max" or
+  /// "horizon.duration" (the guess).
   void validate() const;
 };
 
@@ -68,8 +83,10 @@ struct Plan {
   CrossEntropyStatus optimizerStatus = CrossEntropyStatus::NoFeasible;
   Eigen::Matrix3Xd waypoints;
   std::vector<Eigen::Matrix3d> waypointAttitudes;
+  /// The model at the plan's horizon: options().horizon is T, the chosen one when the
+  /// horizon is free (also metrics.duration and the time of the last trajectory point).
   std::shared_ptr<const TrajectoryGenerator> generator;
-  Motion motion;  ///< exact motion and controls at any t (refers to *generator)
+  Motion motion;  ///< exact motion and controls at any t ∈ [0, T] (refers to *generator)
   SampledTrajectory trajectory;
   Metrics metrics;
   double cost = std::numeric_limits<double>::infinity();
@@ -78,7 +95,8 @@ struct Plan {
   std::vector<CrossEntropyStatistics> iterations;
 };
 
-/// Decodes z into waypoint positions and rotations (quaternions normalised).
+/// Decodes z into waypoint positions and rotations (quaternions normalised): m = ⌊|z|/7⌋
+/// waypoints; a trailing coordinate (the free horizon T) is ignored.
 void decodeWaypoints(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
                      std::vector<Eigen::Matrix3d>& attitudes);
 Eigen::VectorXd encodeWaypoints(const Eigen::Matrix3Xd& positions,
@@ -101,7 +119,9 @@ IterationPaths iterationPaths(const PlanningProblem& problem,
 
 /// Checks the problem (InvalidInput naming the field, including a start or goal pose that
 /// intersects an obstacle) and runs the optimizer. `observer` sees every iteration;
-/// `stop` cancels within one sample's time and returns the best plan so far.
+/// `stop` cancels within one sample's time and returns the best plan so far. With a free
+/// horizon, T is optimised with the waypoints and, after the last iteration, polished by
+/// a line search over T with the best waypoints fixed (docs/engine.md, Planning).
 Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer& observer = {},
           std::stop_token stop = {});
 

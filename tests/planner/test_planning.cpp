@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "planner/errors.hpp"
@@ -209,4 +210,222 @@ TEST(Planning, FieldOfViewHoldsAlongThePlanAndAnImpossibleConeIsReported) {
   const cp::Plan refused = cp::plan(q);
   EXPECT_EQ(refused.status, cp::PlanStatus::NoFeasiblePlan);
   EXPECT_GT(refused.violation, 0.0);
+}
+
+// ---------------------------------------------------------------------------------------
+// Free horizon
+
+namespace {
+
+// T10 from rest at the origin to rest 1 m along x, no obstacles, no external force, T
+// free in [30, 400] s with the guess at 150 s. Moving d = 1 m in T costs fuel ≈ c/T
+// (a cubic needs ∫‖m ẍ‖dt = 3md/T), so T + λ·fuel is least near T = √(cλ): long for a
+// large λ (fuel expensive), at the shortest feasible T for a tiny one.
+cp::PlanningProblem freeHorizon(double lambda) {
+  cp::PlanningProblem p;
+  p.layout = cp::ThrusterLayout::t10();
+  p.environment = cp::Environment{};
+  p.boundary.goalPosition = Vector3d(1.0, 0.0, 0.0);
+  p.generator.horizon = 150.0;
+  p.generator.waypoints = 2;
+  p.freeHorizon = cp::HorizonRange{30.0, 400.0};
+  p.cost = cp::CostModel::TimeFuel;
+  p.lambda = lambda;
+  p.optimizer.samples = 200;
+  p.optimizer.maxIterations = 10;
+  p.optimizer.minElite = 5;
+  p.optimizer.seed = 3;
+  p.optimizer.threads = 2;
+  return p;
+}
+
+double chosenHorizon(const cp::Plan& plan) {
+  return plan.generator->options().horizon;
+}
+
+// The plan is feasible, ends at its own horizon and its controls reach the goal open loop.
+void expectExecutablePlan(const cp::PlanningProblem& p, const cp::Plan& plan) {
+  ASSERT_EQ(plan.status, cp::PlanStatus::Planned) << cp::toString(plan.optimizerStatus);
+  const double T = chosenHorizon(plan);
+  EXPECT_GE(T, p.freeHorizon->min);
+  EXPECT_LE(T, p.freeHorizon->max);
+  EXPECT_EQ(plan.metrics.duration, T);
+  EXPECT_EQ(plan.trajectory.points.back().t, T);
+  EXPECT_EQ(plan.motion.position().horizon(), T);
+  EXPECT_TRUE(plan.metrics.withinBounds());
+  for (const cp::Thruster& t : p.layout.thrusters())
+    EXPECT_LE(plan.metrics.peakThrust, t.maxThrust * (1.0 + 1e-9));
+  const cp::OpenLoopCheck check = cp::checkOpenLoop(*plan.generator, plan.motion, 0.05);
+  EXPECT_LT(check.maxPositionError, 1e-3);
+  EXPECT_LT((check.final.x - p.boundary.goalPosition).norm(), 1e-3);
+  EXPECT_LT(check.final.v.norm(), 1e-5);
+}
+
+}  // namespace
+
+TEST(PlanningFreeHorizon, TimeFuelPicksAHorizonInRangeWhoseControlsReachTheGoal) {
+  const cp::PlanningProblem p = freeHorizon(100.0);
+  const cp::Plan plan = cp::plan(p);
+  expectExecutablePlan(p, plan);
+  const double T = chosenHorizon(plan);
+  // The cost is the chosen T plus λ·fuel, and T is a whole number of control steps.
+  EXPECT_NEAR(plan.cost, T + p.lambda * plan.metrics.fuel, 1e-9);
+  EXPECT_NEAR(T / p.generator.controlStep, std::round(T / p.generator.controlStep), 1e-9);
+  // Without external forces, stretching the same waypoints in time scales every force by
+  // T⁻², so fuel = F/T with F fixed by the waypoints and T + λF/T is least at √(λF), an
+  // interior point here, where the cost is 2√(λF): the plan's T is that best horizon for
+  // its waypoints, to within the sampled fuel's own ripple (the trapezoidal F moves by
+  // about 0.3 % as the knots iT/(m+1) fall on or between control samples), which the
+  // cost hardly feels near its flat minimum.
+  const double F = plan.metrics.fuel * T;
+  const double best = std::sqrt(p.lambda * F);
+  ASSERT_GT(best, p.freeHorizon->min);
+  ASSERT_LT(best, p.freeHorizon->max);
+  EXPECT_NEAR(T, best, 0.1 * best);
+  EXPECT_LE(plan.cost, 2.0 * best * (1.0 + 5e-3));
+}
+
+namespace {
+
+// Whether the plan's waypoints stay within the layout's bounds over horizon T.
+bool withinBoundsAt(const cp::PlanningProblem& p, const cp::Plan& plan, double T) {
+  cp::GeneratorOptions o = plan.generator->options();
+  o.horizon = T;
+  const cp::TrajectoryGenerator g(p.vehicle, p.environment, p.layout, plan.generator->boundary(),
+                                  o);
+  cp::Motion motion;
+  cp::SampledTrajectory traj;
+  g.generate(plan.waypoints, plan.waypointAttitudes, motion, traj);
+  return cp::computeMetrics(g, traj).withinBounds();
+}
+
+}  // namespace
+
+TEST(PlanningFreeHorizon, ExpensiveFuelBuysALongerHorizonThanExpensiveTime) {
+  const cp::PlanningProblem cheapTime = freeHorizon(1e4);   // √(λF) beyond max
+  const cp::PlanningProblem cheapFuel = freeHorizon(1e-2);  // as short as the thrust allows
+  const cp::Plan slow = cp::plan(cheapTime);
+  const cp::Plan fast = cp::plan(cheapFuel);
+  expectExecutablePlan(cheapTime, slow);
+  expectExecutablePlan(cheapFuel, fast);
+  EXPECT_GT(chosenHorizon(slow), 2.0 * chosenHorizon(fast));
+  EXPECT_LT(slow.metrics.fuel, fast.metrics.fuel);
+  // Each choice beats the other's horizon on its own cost (T + λ·fuel).
+  EXPECT_LT(slow.cost, chosenHorizon(fast) + cheapTime.lambda * fast.metrics.fuel);
+  EXPECT_LT(fast.cost, chosenHorizon(slow) + cheapFuel.lambda * slow.metrics.fuel);
+  // Fuel dominates: the longest horizon. Time dominates: the shortest one the thrust
+  // bound allows for the plan's waypoints (one step less breaks a bound).
+  EXPECT_EQ(chosenHorizon(slow), cheapTime.freeHorizon->max);
+  const double T = chosenHorizon(fast);
+  if (T > cheapFuel.freeHorizon->min) {
+    EXPECT_FALSE(withinBoundsAt(cheapFuel, fast, T - cheapFuel.generator.controlStep));
+  }
+  EXPECT_LT(T, 60.0);  // the thrust bound allows about 21 s for 1 m along a cubic
+}
+
+TEST(PlanningFreeHorizon, FuelCostTakesTheLongestHorizon) {
+  cp::PlanningProblem p = freeHorizon(1.0);
+  p.cost = cp::CostModel::Fuel;  // fuel = F/T without external forces
+  const cp::Plan plan = cp::plan(p);
+  expectExecutablePlan(p, plan);
+  EXPECT_EQ(chosenHorizon(plan), p.freeHorizon->max);
+}
+
+TEST(PlanningFreeHorizon, EverySampleHorizonStaysInRangeOnTheStepGrid) {
+  cp::PlanningProblem p = freeHorizon(100.0);
+  p.freeHorizon = cp::HorizonRange{40.2, 90.9};  // ends off the 0.5 s grid
+  p.generator.horizon = 40.2;                    // guess at the lower end: half the draws below
+  p.optimizer.maxIterations = 4;
+  const int m = p.generator.waypoints;
+  double lowest = 1e300, highest = 0.0;
+  int seen = 0;
+  const cp::Plan plan = cp::plan(p, [&](const cp::CrossEntropyIteration& it) {
+    for (const Eigen::VectorXd& z : it.samples) {
+      ASSERT_EQ(z.size(), 7 * m + 1);
+      const double T = z[7 * m];
+      lowest = std::min(lowest, T);
+      highest = std::max(highest, T);
+      EXPECT_NEAR(T / 0.5, std::round(T / 0.5), 1e-9);
+      ++seen;
+    }
+    // The polylines the views draw are the waypoints, whatever follows them in z.
+    const cp::IterationPaths paths = cp::iterationPaths(p, it);
+    ASSERT_EQ(paths.samples.size(), it.samples.size());
+    for (int i = 0; i < m; ++i)
+      EXPECT_EQ(paths.samples[0].col(i + 1), it.samples[0].segment<3>(7 * i));
+  });
+  EXPECT_EQ(seen, 4 * p.optimizer.samples);
+  EXPECT_GE(lowest, 40.5);
+  EXPECT_LE(highest, 90.5);
+  EXPECT_LT(lowest, 45.0);  // the draws explore the range...
+  EXPECT_GT(highest, 70.0);
+  ASSERT_EQ(plan.status, cp::PlanStatus::Planned);
+  EXPECT_GE(chosenHorizon(plan), 40.5);  // ...and the plan stays within it
+  EXPECT_LE(chosenHorizon(plan), 90.5);
+}
+
+TEST(PlanningFreeHorizon, SameSeedSamePlanWhateverTheThreadCount) {
+  cp::PlanningProblem p = freeHorizon(100.0);
+  p.optimizer.maxIterations = 3;
+  p.optimizer.threads = 1;
+  const cp::Plan a = cp::plan(p);
+  p.optimizer.threads = 2;
+  const cp::Plan b = cp::plan(p);
+  ASSERT_EQ(a.iterations.size(), b.iterations.size());
+  EXPECT_EQ(a.cost, b.cost);
+  EXPECT_EQ(a.waypoints, b.waypoints);
+  EXPECT_EQ(chosenHorizon(a), chosenHorizon(b));
+}
+
+TEST(PlanningFreeHorizon, StopReturnsTheBestPlanSoFarAtItsOwnHorizon) {
+  cp::PlanningProblem p = freeHorizon(100.0);
+  p.optimizer.maxIterations = 50;
+  std::stop_source stop;
+  const cp::Plan plan = cp::plan(
+      p,
+      [&](const cp::CrossEntropyIteration& it) {
+        if (it.best.feasible())
+          stop.request_stop();
+      },
+      stop.get_token());
+  EXPECT_EQ(plan.status, cp::PlanStatus::Cancelled);
+  EXPECT_LT(plan.iterations.size(), 50u);
+  ASSERT_EQ(plan.waypoints.cols(), 2);
+  const double T = chosenHorizon(plan);
+  EXPECT_GE(T, p.freeHorizon->min);
+  EXPECT_LE(T, p.freeHorizon->max);
+  EXPECT_EQ(plan.trajectory.points.back().t, T);
+  EXPECT_TRUE(std::isfinite(plan.cost));
+}
+
+TEST(PlanningFreeHorizon, BadRangesAreRejectedNamingTheField) {
+  auto fieldOf = [](const cp::PlanningProblem& p) -> std::string {
+    try {
+      cp::plan(p);
+    } catch (const cp::InvalidInput& e) {
+      return e.field();
+    }
+    return "accepted";
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto with = [](cp::HorizonRange r, double guess) {
+    cp::PlanningProblem p = freeHorizon(1.0);
+    p.freeHorizon = r;
+    p.generator.horizon = guess;
+    return p;
+  };
+  EXPECT_EQ(fieldOf(with({-1.0, 400.0}, 150.0)), "horizon.min");
+  EXPECT_EQ(fieldOf(with({nan, 400.0}, 150.0)), "horizon.min");
+  EXPECT_EQ(fieldOf(with({500.0, 400.0}, 450.0)), "horizon.min");
+  EXPECT_EQ(fieldOf(with({30.0, 0.0}, 150.0)), "horizon.max");
+  EXPECT_EQ(fieldOf(with({30.0, std::numeric_limits<double>::infinity()}, 150.0)), "horizon.max");
+  EXPECT_EQ(fieldOf(with({30.0, 400.0}, 500.0)), "horizon.duration");
+  EXPECT_EQ(fieldOf(with({30.0, 400.0}, 20.0)), "horizon.duration");
+  // No multiple of h = 0.5 s in [100.1, 100.4]: nothing the planner could choose.
+  EXPECT_EQ(fieldOf(with({100.1, 100.4}, 100.2)), "horizon.max");
+  try {
+    cp::plan(with({100.1, 100.4}, 100.2));
+  } catch (const cp::InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("control step"), std::string::npos) << e.what();
+  }
 }
