@@ -91,10 +91,17 @@ int runPlan(const PlanOptions& o) {
     std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
 
-  std::printf("planning %s: %s, %s, T = %g s, m = %d, N = %d\n", s.name.c_str(),
-              sp.problem.layout.name().c_str(), sp.problem.environment.modelName(),
-              sp.problem.generator.horizon, sp.problem.generator.waypoints,
-              sp.problem.optimizer.samples);
+  char horizon[96];
+  if (sp.problem.freeHorizon) {
+    std::snprintf(horizon, sizeof horizon, "T free in [%g, %g] s (guess %g s)",
+                  sp.problem.freeHorizon->min, sp.problem.freeHorizon->max,
+                  sp.problem.generator.horizon);
+  } else {
+    std::snprintf(horizon, sizeof horizon, "T = %g s", sp.problem.generator.horizon);
+  }
+  std::printf("planning %s: %s, %s, %s, m = %d, N = %d\n", s.name.c_str(),
+              sp.problem.layout.name().c_str(), sp.problem.environment.modelName(), horizon,
+              sp.problem.generator.waypoints, sp.problem.optimizer.samples);
   std::printf("%5s %14s %14s %9s %9s\n", "iter", "best cost", "elite <=", "feasible", "time [s]");
   std::fflush(stdout);
 

@@ -5,10 +5,6 @@
 namespace cubeplan::scene {
 
 ScenarioProblem makePlanningProblem(const Scenario& s) {
-  if (s.horizon.free) {
-    throw ScenarioError(s.sourcePath, "horizon.free",
-                        "this version plans over a fixed horizon only; give horizon.duration");
-  }
   ScenarioProblem out;
   planner::PlanningProblem& p = out.problem;
   p.vehicle = s.vehicle.body;
@@ -21,7 +17,10 @@ ScenarioProblem makePlanningProblem(const Scenario& s) {
   p.goalAttitudeFree = !s.goal.orientation.has_value();
   p.boundary.goalAttitude =
       s.goal.orientation ? s.goal.orientation->normalized().toRotationMatrix() : s.start.R;
-  p.generator.horizon = s.horizon.duration;
+  p.generator.horizon = s.horizon.duration;  // fixed T, or the free horizon's initial guess
+  if (s.horizon.free) {
+    p.freeHorizon = planner::HorizonRange{s.horizon.min, s.horizon.max};
+  }
   p.generator.waypoints = s.planner.waypoints;
   p.generator.controlStep = s.planner.controlStep;
   p.constraints.maxSpeed = s.constraints.maxSpeed;

@@ -17,9 +17,11 @@ struct ScenarioProblem {
   std::vector<std::string> warnings;            ///< e.g. open meshes
 };
 
-/// Builds the planning problem: layout, environment, start and goal, constraints, cost,
-/// optimizer settings, and the FCL world with every obstacle (meshes are imported here:
-/// a missing or corrupt mesh throws ScenarioError naming obstacles[i].mesh).
+/// Builds the planning problem: layout, environment, start and goal, the horizon (a free
+/// one becomes problem.freeHorizon {min, max} with generator.horizon = its initial guess),
+/// constraints, cost, optimizer settings, and the FCL world with every obstacle (meshes
+/// are imported here: a missing or corrupt mesh throws ScenarioError naming
+/// obstacles[i].mesh).
 ScenarioProblem makePlanningProblem(const Scenario& scenario);
 
 }  // namespace cubeplan::scene

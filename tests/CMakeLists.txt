@@ -85,8 +85,15 @@ foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 crater-a
 endforeach()
 cli_case(bench_runs_both_settings "paper \\(N = 1000, 11 iterations\\).*3/3|paper \\(N = 1000, 11 iterations\\).*1/1"
          bench --repetitions 1)
-cli_case(free_horizon_is_refused "free-horizon.json: horizon.free: this version plans over a fixed horizon only"
-         plan ${bad}/free-horizon.json --out ${out}/x)
+# A free horizon: the planner chooses T in [60, 600] s; the exported commands, executed
+# open loop over [0, T], reach the goal.
+add_test(NAME cli.free_horizon.plan
+         COMMAND cubeplan-cli plan ${bad}/free-horizon.json --out ${out}/free-horizon)
+set_tests_properties(cli.free_horizon.plan PROPERTIES FIXTURES_SETUP plan-free-horizon
+                     PASS_REGULAR_EXPRESSION "T free in \\[60, 600\\] s.*planned after")
+add_test(NAME cli.free_horizon.replay COMMAND cubeplan-cli replay ${out}/free-horizon)
+set_tests_properties(cli.free_horizon.replay PROPERTIES FIXTURES_REQUIRED plan-free-horizon
+                     PASS_REGULAR_EXPRESSION "goal reached")
 
 # Qt Test suites: cubeplan_add_qt_test(NAME SOURCES... LIBS... [GL]). One executable per
 # suite; GL suites run under Xvfb (QOpenGLWidget crashes on the offscreen platform),
