@@ -905,6 +905,11 @@ Plan planBurnCoast(const PlanningProblem& problem, const CrossEntropyOptimizer::
                                                 "underactuated and " +
                                                 why);
   }
+  if (problem.freeHorizon) {
+    throw InvalidInput("horizon.free", "the burn-coast planner (" + problem.layout.name() +
+                                           ") plans over a fixed horizon: set horizon.free "
+                                           "to false and give horizon.duration");
+  }
   if (problem.boundary.start.w.norm() > 1e-12) {
     throw InvalidInput("start.angular_velocity",
                        "the burn-coast planner (" + problem.layout.name() +

@@ -44,7 +44,8 @@
 /// 4. The realised motion is checked again: the swept collision check with the real
 ///    attitude, speed, rate, field-of-view and sun keep-out cones, bounds.
 ///
-/// Limits: the start angular velocity must be zero (InvalidInput "start.angular_velocity");
+/// Limits: the horizon is fixed (InvalidInput "horizon.free"); the start angular velocity
+/// must be zero (InvalidInput "start.angular_velocity");
 /// the goal attitude is free (whatever the last burn leaves); field-of-view and sun
 /// keep-out cones are checked on the realised motion only, not steered by the optimizer.
 namespace cubeplan::planner {

@@ -172,3 +172,14 @@ TEST(BurnCoast, PlansUnderConstantGravity) {
   EXPECT_LT((s.x - p.boundary.goalPosition).norm(), 1e-4);
   EXPECT_LT(s.v.norm(), 1e-6);
 }
+
+TEST(BurnCoast, FreeHorizonIsRefusedNamingTheField) {
+  cp::PlanningProblem p = vaccoProblem();
+  p.freeHorizon = cp::HorizonRange{100.0, 400.0};
+  try {
+    (void)cp::plan(p);
+    FAIL() << "expected InvalidInput";
+  } catch (const cp::InvalidInput& e) {
+    EXPECT_EQ(e.field(), "horizon.free");
+  }
+}
