@@ -5,10 +5,12 @@
 #include <QByteArray>
 #include <QtCharts/QChart>
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -20,6 +22,7 @@
 #include <stop_token>
 #include <thread>
 
+#include "planner/ccsds.hpp"
 #include "planner/dynamics.hpp"
 #include "planner/errors.hpp"
 #include "planner/export.hpp"
@@ -144,6 +147,62 @@ std::vector<OutputFile> renderPlanPlots(const planner::Plan& plan,
   });
 }
 
+// A KVN value from free text: printable ASCII, blanks as '_', "UNKNOWN" when empty.
+std::string kvnName(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    out += u > 0x20 && u < 0x7f && c != '=' ? c : '_';
+  }
+  return out.empty() ? "UNKNOWN" : out.substr(0, 80);
+}
+
+// The current time as a CCSDS UTC time tag (CREATION_DATE).
+std::string utcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
+  return buf;
+}
+
+// The OEM/AEM metadata of a plan of scenario `s`.
+planner::CcsdsMetadata ccsdsMetadata(const scene::Scenario& s, const std::string& epoch) {
+  planner::CcsdsMetadata m;
+  m.objectName = kvnName(s.name);
+  m.centerName = kvnName(s.name) + "_ORIGIN";
+  m.epoch = epoch;
+  m.creationDate = utcNow();
+  m.frame = planner::ccsdsFrameFor(s.environment.model);
+  m.comments.push_back(std::string("Planned by CubePlan ") + CUBEPLAN_VERSION + ", scenario " +
+                       kvnName(s.name) + ".");
+  char buf[160];
+  switch (s.environment.model) {
+    case planner::Environment::Model::Hcw:
+      std::snprintf(buf, sizeof buf,
+                    "HCW relative motion, orbit rate %.8g rad/s; CENTER_NAME is the scenario "
+                    "origin,",
+                    s.environment.orbitRate);
+      m.comments.push_back(buf);
+      m.comments.push_back("the reference point on the target's circular orbit.");
+      break;
+    case planner::Environment::Model::Gravity:
+      std::snprintf(buf, sizeof buf,
+                    "Constant gravity (%.6g, %.6g, %.6g) m/s**2 in the scenario axes; "
+                    "CENTER_NAME is",
+                    s.environment.gravity.x(), s.environment.gravity.y(),
+                    s.environment.gravity.z());
+      m.comments.push_back(buf);
+      m.comments.push_back("the scenario origin.");
+      break;
+    case planner::Environment::Model::None:
+      m.comments.push_back("No external force; CENTER_NAME is the scenario origin.");
+      break;
+  }
+  return m;
+}
+
 }  // namespace
 
 int runList() {
@@ -171,6 +230,10 @@ int runValidate(const std::string& path) {
 }
 
 int runPlan(const PlanOptions& o) {
+  if (o.minOnTime && !(*o.minOnTime > 0.0 && std::isfinite(*o.minOnTime))) {
+    throw planner::InvalidInput("--min-on-time", "must be a positive number of seconds");
+  }
+  planner::ccsdsSecondsBetween(o.epoch, o.epoch, "--epoch");  // reject a bad epoch up front
   scene::LoadResult loaded = loadScenarioOrBuiltin(o.scenario);
   scene::Scenario& s = loaded.scenario;
   for (const std::string& w : loaded.warnings) {
@@ -189,10 +252,17 @@ int runPlan(const PlanOptions& o) {
     std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
 
-  std::printf("planning %s: %s, %s, T = %g s, m = %d, N = %d\n", s.name.c_str(),
-              sp.problem.layout.name().c_str(), sp.problem.environment.modelName(),
-              sp.problem.generator.horizon, sp.problem.generator.waypoints,
-              sp.problem.optimizer.samples);
+  char horizon[96];
+  if (sp.problem.freeHorizon) {
+    std::snprintf(horizon, sizeof horizon, "T free in [%g, %g] s (guess %g s)",
+                  sp.problem.freeHorizon->min, sp.problem.freeHorizon->max,
+                  sp.problem.generator.horizon);
+  } else {
+    std::snprintf(horizon, sizeof horizon, "T = %g s", sp.problem.generator.horizon);
+  }
+  std::printf("planning %s: %s, %s, %s, m = %d, N = %d\n", s.name.c_str(),
+              sp.problem.layout.name().c_str(), sp.problem.environment.modelName(), horizon,
+              sp.problem.generator.waypoints, sp.problem.optimizer.samples);
   std::printf("%5s %14s %14s %9s %9s\n", "iter", "best cost", "elite <=", "feasible", "time [s]");
   std::fflush(stdout);
 
@@ -221,7 +291,7 @@ int runPlan(const PlanOptions& o) {
   watcher.join();
   std::signal(SIGINT, previous);
 
-  if (plan.waypoints.cols() == 0) {
+  if (!plan.timeline) {
     std::fprintf(stderr, "no feasible plan%s: no sample met every constraint\n",
                  plan.status == planner::PlanStatus::Cancelled ? " (cancelled)" : "");
     return plan.status == planner::PlanStatus::Cancelled ? kExitCancelled : kExitNoFeasiblePlan;
@@ -231,6 +301,7 @@ int runPlan(const PlanOptions& o) {
   nlohmann::ordered_json j;
   j["cubeplan_plan"] = 1;
   j["status"] = planner::toString(plan.status);
+  j["method"] = planner::toString(plan.method);
   j["scenario"] = scene::toJsonValue(s, o.outDir);
   const planner::Metrics& m = plan.metrics;
   j["metrics"] = {
@@ -254,9 +325,12 @@ int runPlan(const PlanOptions& o) {
                         {"angular_velocity", vec(first.state.w)}};
   nlohmann::ordered_json wps = nlohmann::ordered_json::array();
   for (int i = 0; i < plan.waypoints.cols(); ++i) {
-    const Eigen::Quaterniond q = planner::so3::toQuaternion(plan.waypointAttitudes[i]);
-    wps.push_back(
-        {{"position", vec(plan.waypoints.col(i))}, {"orientation", {q.w(), q.x(), q.y(), q.z()}}});
+    nlohmann::ordered_json w = {{"position", vec(plan.waypoints.col(i))}};
+    if (static_cast<std::size_t>(i) < plan.waypointAttitudes.size()) {  // not burn-coast
+      const Eigen::Quaterniond q = planner::so3::toQuaternion(plan.waypointAttitudes[i]);
+      w["orientation"] = {q.w(), q.x(), q.y(), q.z()};
+    }
+    wps.push_back(w);
   }
   j["waypoints"] = wps;
   nlohmann::ordered_json iters = nlohmann::ordered_json::array();
@@ -271,11 +345,32 @@ int runPlan(const PlanOptions& o) {
   }
   j["iterations"] = iters;
   const std::string planJson = j.dump(2) + "\n";
-  const std::string traj = planner::trajectoryCsv(*plan.generator, plan.motion, o.rate);
-  const std::string cmds = planner::commandsCsv(*plan.generator, plan.motion, o.rate);
+  const std::string traj = planner::trajectoryCsv(*plan.timeline, o.rate);
+  const std::string cmds =
+      o.minOnTime ? planner::commandsCsv(*plan.timeline, o.rate, planner::PwmOptions{*o.minOnTime})
+                  : planner::commandsCsv(*plan.timeline, o.rate);
+  // The CCSDS files carry the rows of trajectory.csv: t = k / rate from 0 to T, the last
+  // row at T exactly (as planner::trajectoryCsv samples; `check` compares them).
+  std::vector<double> times;
+  std::vector<planner::State> states;
+  {
+    const double T = plan.timeline->duration();
+    const int n = static_cast<int>(std::floor(T * o.rate + 1e-9)) + 1;
+    for (int k = 0; k < n; ++k) {
+      const double t = (k == n - 1 && std::abs(k / o.rate - T) < 1e-9) ? T : k / o.rate;
+      times.push_back(t);
+      states.push_back(plan.timeline->at(t).state);
+    }
+  }
+  const planner::CcsdsMetadata meta = ccsdsMetadata(s, o.epoch);
+  const std::string oem = planner::oemText(times, states, meta);
+  const std::string aem = planner::aemText(times, states, meta);
 
-  std::vector<OutputFile> files{
-      {"plan.json", planJson}, {"trajectory.csv", traj}, {"commands.csv", cmds}};
+  std::vector<OutputFile> files{{"plan.json", planJson},
+                                {"trajectory.csv", traj},
+                                {"commands.csv", cmds},
+                                {"trajectory.oem", oem},
+                                {"attitude.aem", aem}};
   if (o.plots) {
     for (OutputFile& f : renderPlanPlots(plan, sp.problem.layout, s)) {
       files.push_back(std::move(f));
@@ -381,6 +476,82 @@ int runReplay(const std::string& dir) {
       seq.t.size(), dx, s.goal.positionTolerance, dv, s.goal.velocityTolerance,
       ok ? "goal reached" : "GOAL MISSED");
   return ok ? kExitOk : kExitCheckFailed;
+}
+
+int runCheck(const std::string& dir) {
+  const std::filesystem::path d(dir);
+  const nlohmann::json plan = nlohmann::json::parse(readText(d / "plan.json"), nullptr, false);
+  if (plan.is_discarded() || !plan.contains("scenario")) {
+    throw planner::InvalidInput((d / "plan.json").string(), "is not a CubePlan plan file");
+  }
+  const scene::LoadResult loaded =
+      scene::parseScenario(plan["scenario"].dump(), (d / "plan.json").string(), d.string());
+  const planner::CcsdsFrame frame = planner::ccsdsFrameFor(loaded.scenario.environment.model);
+  const std::string csvPath = (d / "trajectory.csv").string();
+  std::istringstream csv(readText(csvPath));
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::array<double, 14>> rows;
+  for (int lineNo = 2; std::getline(csv, line); ++lineNo) {
+    if (line.empty())
+      continue;
+    std::array<double, 14> v{};
+    const char* p = line.c_str();
+    for (double& x : v) {
+      char* end = nullptr;
+      x = std::strtod(p, &end);
+      if (end == p) {
+        throw planner::InvalidInput(csvPath,
+                                    "line " + std::to_string(lineNo) + ": expected 14 numbers");
+      }
+      p = end + (*end == ',' ? 1 : 0);
+    }
+    rows.push_back(v);
+  }
+  const planner::OemEphemeris oem =
+      planner::parseOem(readText(d / "trajectory.oem"), (d / "trajectory.oem").string());
+  const planner::AemEphemeris aem =
+      planner::parseAem(readText(d / "attitude.aem"), (d / "attitude.aem").string());
+  std::vector<std::string> problems;
+  if (oem.frame != frame || aem.frame != frame) {
+    problems.push_back(std::string("the frame should be ") + planner::ccsdsFrameName(frame) +
+                       " for this scenario's environment");
+  }
+  if (oem.startTime != aem.startTime || oem.stopTime != aem.stopTime) {
+    problems.push_back("trajectory.oem and attitude.aem cover different time spans");
+  }
+  if (oem.t.size() != rows.size() || aem.t.size() != rows.size()) {
+    problems.push_back("row counts differ: trajectory.csv " + std::to_string(rows.size()) +
+                       ", trajectory.oem " + std::to_string(oem.t.size()) + ", attitude.aem " +
+                       std::to_string(aem.t.size()));
+  }
+  double dt = 0, dx = 0, dv = 0, dR = 0, dw = 0;
+  const std::size_t n = std::min({rows.size(), oem.t.size(), aem.t.size()});
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::array<double, 14>& r = rows[k];
+    const Eigen::Matrix3d R =
+        planner::so3::fromQuaternion(Eigen::Quaterniond(r[7], r[8], r[9], r[10]));
+    dt = std::max({dt, std::abs(oem.t[k] - r[0]), std::abs(aem.t[k] - r[0])});
+    dx = std::max(dx, (oem.position[k] - Eigen::Vector3d(r[1], r[2], r[3])).norm());
+    dv = std::max(dv, (oem.velocity[k] - Eigen::Vector3d(r[4], r[5], r[6])).norm());
+    dR = std::max(dR, planner::so3::angleBetween(aem.attitude[k], R));
+    dw = std::max(dw, (aem.rate[k] - Eigen::Vector3d(r[11], r[12], r[13])).norm());
+  }
+  // trajectory.csv holds 12 significant digits and the CCSDS time tags microseconds.
+  if (dt > 1e-6 || dx > 1e-9 || dv > 1e-9 || dR > 1e-9 || dw > 1e-9) {
+    problems.push_back("values differ from trajectory.csv");
+  }
+  std::printf(
+      "trajectory.oem (%s, %zu states) and attitude.aem (%zu attitudes), %s to %s %s, against "
+      "trajectory.csv (%zu rows):\n  largest differences: time %.1e s, position %.1e m, "
+      "velocity %.1e m/s, attitude %.1e rad, rate %.1e rad/s\n",
+      planner::ccsdsFrameName(oem.frame), oem.t.size(), aem.t.size(), oem.startTime.c_str(),
+      oem.stopTime.c_str(), oem.timeSystem.c_str(), rows.size(), dt, dx, dv, dR, dw);
+  for (const std::string& p : problems) {
+    std::printf("  %s\n", p.c_str());
+  }
+  std::printf("%s\n", problems.empty() ? "exports agree" : "EXPORTS DISAGREE");
+  return problems.empty() ? kExitOk : kExitCheckFailed;
 }
 
 int runBench(int repetitions, std::optional<int> threads) {

@@ -52,8 +52,6 @@ cli_case(plan_reconfiguration_acsz "planned after 6 iterations.*wrote" plan reco
          --out ${out}/acsz --samples 300 --iterations 6 --seed 3)
 cli_case(plan_crater_t10 "planned after 6 iterations.*wrote" plan crater-t10
          --out ${out}/crater-t10 --samples 300 --iterations 6 --seed 3)
-cli_case(plan_vacco_is_refused "vehicle.thrusters: layout 'VACCO' is neither fully actuated"
-         plan reconfiguration-vacco --out ${out}/vacco --samples 50 --iterations 1)
 cli_case(malformed_json "malformed.json:4:38: invalid JSON" plan ${bad}/malformed.json --out ${out}/x)
 cli_case(missing_field "missing-goal.json: goal: required field is missing"
          plan ${bad}/missing-goal.json --out ${out}/x)
@@ -66,6 +64,16 @@ cli_case(start_inside_obstacle "start.position: the vehicle at the start interse
 cli_case(unreachable_goal "goal.position: .*the goal is unreachable"
          plan ${bad}/goal-inside.json --out ${out}/x)
 cli_exit(plan_ok 0 plan reconfiguration-t10 --out ${out}/t10 --samples 200 --iterations 4)
+add_test(NAME cli.pwm.plan COMMAND cubeplan-cli plan reconfiguration-t10 --out ${out}/pwm
+         --samples 200 --iterations 4 --min-on-time 0.02)
+set_tests_properties(cli.pwm.plan PROPERTIES FIXTURES_SETUP plan-pwm)
+add_test(NAME cli.pwm.header COMMAND ${CMAKE_COMMAND} -E cat ${out}/pwm/commands.csv)
+set_tests_properties(cli.pwm.header PROPERTIES FIXTURES_REQUIRED plan-pwm
+                     PASS_REGULAR_EXPRESSION ",t1_on_time,")
+add_test(NAME cli.pwm.replay COMMAND cubeplan-cli replay ${out}/pwm)
+set_tests_properties(cli.pwm.replay PROPERTIES FIXTURES_REQUIRED plan-pwm
+                     PASS_REGULAR_EXPRESSION "goal reached")
+cli_exit(pwm_bad_min_on_time 3 plan reconfiguration-t10 --out ${out}/x --min-on-time 0)
 cli_exit(malformed_json 3 plan ${bad}/malformed.json --out ${out}/x)
 cli_exit(start_inside_obstacle 3 plan ${bad}/start-inside.json --out ${out}/x)
 cli_exit(unknown_option 2 plan reconfiguration-t10 --out ${out}/x --bogus)
@@ -73,7 +81,8 @@ cli_exit(unknown_option 2 plan reconfiguration-t10 --out ${out}/x --bogus)
 # Every plannable built-in scenario: plan with a small sample count, then execute the
 # exported commands open loop (zero-order hold) from the first trajectory row and check
 # that the vehicle ends within the goal tolerances (1 cm, 1 mm/s).
-foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 crater-acsz crater-t10)
+foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 reconfiguration-vacco
+        crater-acsz crater-t10)
   add_test(NAME cli.builtin.${s}.plan
            COMMAND cubeplan-cli plan ${s} --out ${out}/builtin-${s} --samples 300
                    --iterations 8 --seed 5)
@@ -82,11 +91,32 @@ foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 crater-a
   add_test(NAME cli.builtin.${s}.replay COMMAND cubeplan-cli replay ${out}/builtin-${s})
   set_tests_properties(cli.builtin.${s}.replay PROPERTIES FIXTURES_REQUIRED plan-${s}
                        PASS_REGULAR_EXPRESSION "goal reached")
+  # The CCSDS files (trajectory.oem, attitude.aem) parse and carry trajectory.csv's rows.
+  add_test(NAME cli.builtin.${s}.ccsds COMMAND cubeplan-cli check ${out}/builtin-${s})
+  set_tests_properties(cli.builtin.${s}.ccsds PROPERTIES FIXTURES_REQUIRED plan-${s}
+                       PASS_REGULAR_EXPRESSION "exports agree")
 endforeach()
+add_test(NAME cli.ccsds_epoch.plan COMMAND cubeplan-cli plan reconfiguration-t10
+         --out ${out}/epoch --samples 100 --iterations 2 --rate 2 --epoch 2024-02-29T23:59:00)
+set_tests_properties(cli.ccsds_epoch.plan PROPERTIES FIXTURES_SETUP plan-epoch
+                     PASS_REGULAR_EXPRESSION "wrote")
+add_test(NAME cli.ccsds_epoch.check COMMAND cubeplan-cli check ${out}/epoch)
+set_tests_properties(cli.ccsds_epoch.check PROPERTIES FIXTURES_REQUIRED plan-epoch
+                     PASS_REGULAR_EXPRESSION
+                     "2024-02-29T23:59:00.000000 to 2024-03-01T00:01:00.000000.*exports agree")
+cli_case(bad_epoch "invalid input: --epoch: '2000-02-30T00:00:00' is not a CCSDS UTC time tag"
+         plan reconfiguration-t10 --out ${out}/x --epoch 2000-02-30T00:00:00)
 cli_case(bench_runs_both_settings "paper \\(N = 1000, 11 iterations\\).*3/3|paper \\(N = 1000, 11 iterations\\).*1/1"
          bench --repetitions 1)
-cli_case(free_horizon_is_refused "free-horizon.json: horizon.free: this version plans over a fixed horizon only"
-         plan ${bad}/free-horizon.json --out ${out}/x)
+# A free horizon: the planner chooses T in [60, 600] s; the exported commands, executed
+# open loop over [0, T], reach the goal.
+add_test(NAME cli.free_horizon.plan
+         COMMAND cubeplan-cli plan ${bad}/free-horizon.json --out ${out}/free-horizon)
+set_tests_properties(cli.free_horizon.plan PROPERTIES FIXTURES_SETUP plan-free-horizon
+                     PASS_REGULAR_EXPRESSION "T free in \\[60, 600\\] s.*planned after")
+add_test(NAME cli.free_horizon.replay COMMAND cubeplan-cli replay ${out}/free-horizon)
+set_tests_properties(cli.free_horizon.replay PROPERTIES FIXTURES_REQUIRED plan-free-horizon
+                     PASS_REGULAR_EXPRESSION "goal reached")
 
 # Qt Test suites: cubeplan_add_qt_test(NAME SOURCES... LIBS... [GL]). One executable per
 # suite; GL suites run under Xvfb (QOpenGLWidget crashes on the offscreen platform),
