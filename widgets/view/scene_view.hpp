@@ -1,0 +1,257 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <QImage>
+#include <QOpenGLWidget>
+#include <QPointF>
+#include <QSize>
+#include <QString>
+#include <QStringList>
+#include <QSurfaceFormat>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "planner/inversion.hpp"
+#include "planner/planning.hpp"
+#include "planner/thrusters.hpp"
+#include "scene/scenario.hpp"
+#include "widgets/view/camera.hpp"
+#include "widgets/view/geometry.hpp"
+#include "widgets/view/mesh_cache.hpp"
+#include "widgets/view/object_ref.hpp"
+#include "widgets/view/palette.hpp"
+
+class QOffscreenSurface;
+class QOpenGLContext;
+class QPainter;
+
+namespace cubeplan::widgets {
+
+class SceneRenderer;
+struct DrawList;
+
+/// The 3-D view of a scenario (OpenGL 3.3 core, a small shader renderer): the obstacles
+/// (boxes, spheres, imported meshes) lit by a headlight and a key light, a ground grid
+/// parallel to the frame's x–y plane just under the scene (its x = 0 and y = 0 lines in the
+/// axis colours), the frame axes standing on it under the origin (x along-track,
+/// y cross-track, z radial; named at their tips and in a legend, and shown again in a
+/// corner gizmo), the vehicle box with its body axes,
+/// thruster nozzles and plumes (cones along −direction, length ∝ command / max thrust),
+/// the start and goal poses (axis triads and translucent ghosts; a free goal attitude is a
+/// translucent sphere), the field-of-view cone (from the vehicle around R·sensor,
+/// half-angle β, with the cone axis c as a line that must stay inside it) and the sun
+/// keep-out cone (around the sun direction, with the sensor axis as a line that must stay
+/// outside), the planned path and the vehicle at the playback time, and live
+/// cross-entropy iterations (all samples faint, the elite highlighted, the best bold).
+///
+/// Mouse: left drag orbits, middle drag or Shift+left drag pans, the wheel zooms towards
+/// the point under the cursor, a click picks (and selects) the obstacle, start or goal
+/// under the cursor. The selected object carries a 3-D handle: dragging one of its arrows
+/// moves the object along that frame axis, dragging one of its rings rotates it about that
+/// frame axis (the goal without an attitude has no rings); Ctrl snaps (grid step, 15°),
+/// Esc cancels. The view never edits the scenario: it emits objectMoved / objectRotated
+/// when the drag ends and shows the old pose again until setScenario is called with the
+/// edited scenario.
+///
+/// The camera fits the scene automatically (on the first scenario, a scenario from another
+/// file, fitToScene() and setStandardView()) and keeps fitting it when the widget is
+/// resized or a plan arrives, until the user orbits, pans or zooms.
+class SceneView : public QOpenGLWidget {
+  Q_OBJECT
+
+ public:
+  using Palette = ScenePalette;
+
+  explicit SceneView(QWidget* parent = nullptr);
+  ~SceneView() override;
+
+  /// OpenGL 3.3 core profile, 24-bit depth, 4× multisampling: what the view asks for.
+  static QSurfaceFormat defaultFormat();
+
+  /// Draws `scenario` (copied). Obstacle meshes are imported through a cache keyed by
+  /// path, scale and file time, so setting an edited scenario again is cheap. A mesh that
+  /// cannot be imported is not drawn: meshLoadFailed is emitted and problems() names it.
+  /// The selection is kept when it still exists.
+  void setScenario(const scene::Scenario& scenario);
+  const scene::Scenario& scenario() const { return scenario_; }
+  /// What could not be drawn, e.g. "obstacles[2].mesh: /x/y.stl: file not found".
+  const QStringList& problems() const { return problems_; }
+
+  /// Shows a planned trajectory: its path (bold) and, at the playback time, the vehicle's
+  /// pose and its thrusters' plumes from the commands (rows in `layout` actuator order).
+  /// The playback time is reset to the plan's start.
+  void setPlan(const planner::SampledTrajectory& trajectory, const planner::ThrusterLayout& layout);
+  void clearPlan();
+  bool hasPlan() const { return hasPlan_; }
+  /// First and last sample time of the plan (0, 0 without one), s.
+  double planStartTime() const;
+  double planEndTime() const;
+
+  /// Shows one cross-entropy iteration (nullptr clears it): one vertex buffer for all
+  /// samples, the elite and the best path.
+  void setIteration(std::shared_ptr<const planner::IterationPaths> iteration);
+  void clearIteration() { setIteration(nullptr); }
+  const std::shared_ptr<const planner::IterationPaths>& iteration() const { return iteration_; }
+
+  /// Moves the vehicle along the plan to time t (clamped to the plan): pose interpolated
+  /// between samples (Hermite position, slerp attitude), commands held from the sample
+  /// at or before t.
+  void setPlaybackTime(double t);
+  double playbackTime() const { return playbackTime_; }
+  /// The pose the vehicle is drawn at: the plan at the playback time, else the start.
+  Eigen::Isometry3d vehiclePose() const;
+  /// The thruster commands drawn as plumes (N, one per thruster of the plan's layout;
+  /// empty without a plan).
+  Eigen::VectorXd thrusterCommands() const;
+  /// The plume length of a thruster firing at its maximum thrust, m (plumes are scaled up
+  /// when the plan never comes near the maximum: see plumeGain()).
+  double plumeFullLength() const;
+  /// Plume length = plumeFullLength() · plumeGain() · command / max thrust. The gain is
+  /// 1 / (the plan's largest command / max thrust) so that the plan's strongest firing is
+  /// drawn at full length; the legend states it.
+  double plumeGain() const { return plumeGain_; }
+
+  void setSelection(ObjectRef ref);
+  ObjectRef selection() const { return selection_; }
+  /// Frame length of the 3-D handle's arrows on the selection (they keep a constant size
+  /// on screen; the rings have 0.72 of it as radius); 0 without a selection.
+  double handleSize() const;
+
+  void fitToScene();
+  void setStandardView(StandardView view);
+  /// The camera used for a viewport of `size` (logical pixels).
+  OrbitCamera camera(QSize size) const;
+  OrbitCamera camera() const { return camera(size()); }
+  /// Replaces the camera (no automatic fitting afterwards).
+  void setCamera(const OrbitCamera& camera);
+
+  /// The scene rendered off screen into an image of `size` (4× multisampled), overlays
+  /// included. Uses the widget's GL context once it exists, otherwise an internal
+  /// offscreen context, so it works for a widget that was never shown. A null image when
+  /// no OpenGL 3.3 context can be had (renderError() says why).
+  QImage renderImage(QSize size);
+
+  /// Pixel position of a frame point in the widget (logical pixels) or in an image of
+  /// `viewport` pixels from renderImage(); NaN coordinates behind the camera.
+  QPointF project(const Eigen::Vector3d& p) const;
+  QPointF project(const Eigen::Vector3d& p, QSize viewport) const;
+  /// The obstacle, start or goal under a widget position (the nearest along the ray).
+  ObjectRef objectAt(QPointF position) const;
+
+  const MeshCache& meshCache() const { return meshCache_; }
+  /// Why nothing can be drawn (no OpenGL 3.3 core, shader errors); empty when fine.
+  const QString& renderError() const { return renderError_; }
+
+  QSize sizeHint() const override { return {900, 640}; }
+  QSize minimumSizeHint() const override { return {240, 180}; }
+
+ signals:
+  /// A click picked `ref` (None: empty space); the view has selected it.
+  void objectPicked(cubeplan::widgets::ObjectRef ref);
+  /// End of an arrow drag of the 3-D handle: the object's new position (frame, m).
+  void objectMoved(cubeplan::widgets::ObjectRef ref, Eigen::Vector3d position);
+  /// End of a ring drag: the object's new attitude (its axes → frame axes).
+  void objectRotated(cubeplan::widgets::ObjectRef ref, Eigen::Matrix3d attitude);
+  /// An obstacle mesh could not be imported (`message` names the file and the problem).
+  void meshLoadFailed(int obstacle, QString message);
+
+ protected:
+  void initializeGL() override;
+  void paintGL() override;
+  void mousePressEvent(QMouseEvent* event) override;
+  void mouseMoveEvent(QMouseEvent* event) override;
+  void mouseReleaseEvent(QMouseEvent* event) override;
+  void wheelEvent(QWheelEvent* event) override;
+  void keyPressEvent(QKeyEvent* event) override;
+  void leaveEvent(QEvent* event) override;
+
+ private:
+  enum class HandlePart { None, MoveX, MoveY, MoveZ, RotateX, RotateY, RotateZ };
+  enum class Gesture { None, Click, Orbit, Pan, Handle };
+  struct ObstacleShape {
+    std::shared_ptr<const MeshData> mesh;  ///< null: not drawable
+    Eigen::Vector3d scale = Eigen::Vector3d::Ones();
+    Eigen::AlignedBox3d localBounds;  ///< in obstacle axes, scaled
+  };
+
+  void releaseGl();
+  void rebuildStaticGeometry();
+  std::pair<ObjectRef, double> pickRay(const Ray& ray) const;
+  double ringAngle(const OrbitCamera& camera, QSize viewport, QPointF position) const;
+  void takeCamera();  // leave automatic fitting, keeping the current view
+  DrawList buildDrawList(QSize viewport) const;
+  void paintOverlay(QPainter& painter, QSize viewport) const;
+
+  // Poses (with a live handle drag applied).
+  bool objectExists(ObjectRef ref) const;
+  Eigen::Vector3d objectPosition(ObjectRef ref) const;
+  Eigen::Matrix3d objectAttitude(ObjectRef ref) const;
+  bool objectRotatable(ObjectRef ref) const;
+  QString objectName(ObjectRef ref) const;
+  planner::State stateAt(double t) const;
+  int commandColumn(double t) const;
+
+  double handleLength(const OrbitCamera& camera, QSize viewport) const;
+  HandlePart handlePartAt(QPointF position) const;
+  void beginHandleDrag(HandlePart part, QPointF position);
+  void updateHandleDrag(QPointF position, Qt::KeyboardModifiers modifiers);
+  void endHandleDrag(bool commit);
+
+  scene::Scenario scenario_;
+  bool hasScenario_ = false;
+  std::vector<ObstacleShape> obstacles_;
+  std::optional<planner::ThrusterLayout> layout_;  // the scenario's, for the nozzles
+  QStringList problems_;
+  QStringList problemSummaries_;  // the same, shorter, for the overlay
+  MeshCache meshCache_;
+
+  planner::SampledTrajectory trajectory_;
+  std::optional<planner::ThrusterLayout> planLayout_;
+  bool hasPlan_ = false;
+  std::shared_ptr<const LineData> pathLines_;
+  double plumeGain_ = 1.0;
+  double playbackTime_ = 0.0;
+
+  std::shared_ptr<const planner::IterationPaths> iteration_;
+  std::shared_ptr<const LineData> iterationLines_;
+
+  std::vector<Eigen::Vector3d> fitPoints_;  // what fitting keeps in view
+  std::shared_ptr<const LineData> gridLines_;
+  double gridStep_ = 0.1;
+  double gridZ_ = 0.0;
+  double axisLength_ = 0.3;
+  std::shared_ptr<const MeshData> cube_, sphere_, cone_, cappedCone_, cylinder_, torus_;
+
+  OrbitCamera camera_;
+  bool autoFit_ = true;
+  std::string fittedSource_;
+
+  ObjectRef selection_;
+  HandlePart hover_ = HandlePart::None;
+  HandlePart dragPart_ = HandlePart::None;
+  Eigen::Vector3d dragStartPosition_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d dragStartAttitude_ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d dragPosition_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d dragAttitude_ = Eigen::Matrix3d::Identity();
+  double dragParameter0_ = 0.0;  // axis parameter or angle at the press
+  double dragAngle_ = 0.0;       // unwrapped rotation so far, rad
+  double dragLastRaw_ = 0.0;
+  bool dragMoved_ = false;
+  bool dragScreenSpace_ = false;  // rotation measured around the projected centre
+
+  Gesture gesture_ = Gesture::None;
+  Qt::MouseButton gestureButton_ = Qt::NoButton;
+  QPointF pressPosition_;
+  QPointF lastPosition_;
+
+  std::unique_ptr<SceneRenderer> renderer_;
+  QMetaObject::Connection contextConnection_;
+  QString renderError_;
+  std::unique_ptr<QOpenGLContext> offscreenContext_;
+  std::unique_ptr<QOffscreenSurface> offscreenSurface_;
+  std::unique_ptr<SceneRenderer> offscreenRenderer_;
+};
+
+}  // namespace cubeplan::widgets
