@@ -1,10 +1,12 @@
 #include "planner/planning.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <limits>
-#include <optional>
 #include <string>
 
 #include "planner/errors.hpp"
@@ -57,14 +59,19 @@ AccelerationBounds accelerationBounds(const Vehicle& v, const ThrusterLayout& la
   return b;
 }
 
+// Free horizon: cross-entropy stages (each followed by a line search over T), and the
+// stride between their seeds (any values are valid seeds; the stride is 2⁶⁴/φ).
+constexpr int kHorizonStages = 3;
+constexpr std::uint64_t kSeedStride = 0x9E3779B97F4A7C15ULL;
+
 std::string seconds(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g s", v);
   return buf;
 }
 
-// The horizons a free-horizon plan may take: T_k = k·h for whole k in [lo, hi], the
-// multiples of the control step within [min, max] (and at least one step).
+// The horizons a free-horizon plan may take: T_i = k·h for the whole k ≥ 1 with
+// min ≤ k·h ≤ max (i = 0 … size − 1, in increasing order).
 class HorizonGrid {
  public:
   HorizonGrid(const HorizonRange& range, double step)
@@ -75,35 +82,14 @@ class HorizonGrid {
 
   bool empty() const { return !(hi_ >= lo_); }
   long size() const { return empty() ? 0 : static_cast<long>(hi_ - lo_) + 1; }
-  double at(long i) const { return value(lo_ + static_cast<double>(i)); }  // i ∈ [0, size)
-  long indexOf(double T) const {  // of the nearest grid horizon
-    return static_cast<long>(std::clamp(std::round(T / step_), lo_, hi_) - lo_);
+  double at(long i) const {  // k·h, kept within [min, max] against the tolerant ceil/floor
+    return std::clamp((lo_ + static_cast<double>(i)) * step_, range_.min, range_.max);
   }
-  double lowest() const { return value(lo_); }
-  double highest() const { return value(hi_); }
-
-  // The grid horizon nearest to T after folding T into [lowest, highest] by reflection at
-  // the ends (a sample beyond an end lands as far inside it, so the sampling density
-  // near a bound does not pile up on the bound itself).
-  double snap(double T) const {
-    const double a = lowest(), b = highest(), w = b - a;
-    if (!std::isfinite(T) || !(w > 0.0)) {
-      return std::isfinite(T) ? a : value(std::round(0.5 * (lo_ + hi_)));
-    }
-    double u = std::fmod(T - a, 2.0 * w);
-    if (u < 0.0) {
-      u += 2.0 * w;
-    }
-    if (u > w) {
-      u = 2.0 * w - u;
-    }
-    return at(indexOf(a + u));
+  long indexOf(double T) const {  // of the grid horizon nearest to T
+    return static_cast<long>(std::clamp(std::round(T / step_), lo_, hi_) - lo_);
   }
 
  private:
-  // k·h, kept within [min, max] against rounding of the tolerant ceil/floor above.
-  double value(double k) const { return std::clamp(k * step_, range_.min, range_.max); }
-
   HorizonRange range_;
   double step_;
   double lo_, hi_;  // whole numbers, as doubles
@@ -111,25 +97,15 @@ class HorizonGrid {
 
 class WaypointEvaluator final : public SampleEvaluator {
  public:
-  // `base` is the model at the fixed horizon, or, with `grid`, at the initial guess of a
-  // free one: then every sample is generated at its own T = z(7m) by this evaluator's
-  // copy of the model, moved to T when T changes (setHorizon rescales the spline map:
-  // well under a microsecond, no allocation, exactly the model constructed for T, so the
-  // evaluation is a function of z alone whatever the thread evaluated before).
-  WaypointEvaluator(const PlanningProblem& p, const TrajectoryGenerator& base,
-                    const AccelerationBounds& a, const HorizonGrid* grid)
-      : problem_(p), base_(base), accel_(a), grid_(grid) {
-    if (grid_ != nullptr) {
-      own_.emplace(base);
-    }
-  }
+  WaypointEvaluator(const PlanningProblem& p, const TrajectoryGenerator& g,
+                    const AccelerationBounds& a)
+      : problem_(p), gen_(g), accel_(a) {}
 
   Evaluation evaluate(const Eigen::VectorXd& z) override {
-    const TrajectoryGenerator& gen = generatorFor(z);
     decodeWaypoints(z, positions_, attitudes_);
-    gen.generate(positions_, attitudes_, motion_, traj_);
-    const Metrics m = computeMetrics(gen, traj_);
-    return score(problem_, gen, traj_, m, accel_);
+    gen_.generate(positions_, attitudes_, motion_, traj_);
+    const Metrics m = computeMetrics(gen_, traj_);
+    return score(problem_, gen_, traj_, m, accel_);
   }
 
   static Evaluation score(const PlanningProblem& problem, const TrajectoryGenerator& gen,
@@ -219,22 +195,9 @@ class WaypointEvaluator final : public SampleEvaluator {
   }
 
  private:
-  const TrajectoryGenerator& generatorFor(const Eigen::VectorXd& z) {
-    if (grid_ == nullptr) {
-      return base_;
-    }
-    const double T = grid_->snap(z[z.size() - 1]);
-    if (own_->options().horizon != T) {
-      own_->setHorizon(T);
-    }
-    return *own_;
-  }
-
   const PlanningProblem& problem_;
-  const TrajectoryGenerator& base_;
+  const TrajectoryGenerator& gen_;
   AccelerationBounds accel_;
-  const HorizonGrid* grid_;
-  std::optional<TrajectoryGenerator> own_;
   Eigen::Matrix3Xd positions_;
   std::vector<Matrix3d> attitudes_;
   Motion motion_;
@@ -260,39 +223,34 @@ bool better(const Evaluation& a, const Evaluation& b) {
   return cost(a) < cost(b);
 }
 
-// Line search of a free horizon after the optimizer: with the best waypoints fixed, the
-// grid horizon that ranks best. The cross-entropy run locates the region of T but, its
-// distribution narrowing with the waypoints', seldom lands on the best T for those
-// waypoints (e.g. the shortest feasible T when time dominates the cost, or max when
-// fuel does). Every grid point when there are at most 64, else 33 evenly spaced points
-// and a golden-section search over the grid between the neighbours of the best of them.
-// `z` and `best` change only for a strictly better candidate, so the plan never gets
-// worse. Deterministic (a function of z); returns early when `stop` is triggered.
-void refineHorizon(const HorizonGrid& grid, SampleEvaluator& evaluator, Eigen::VectorXd& z,
-                   Evaluation& best, const std::stop_token& stop) {
-  Eigen::VectorXd candidate = z;
-  const Eigen::Index t = z.size() - 1;
+// Line search over the horizon grid for fixed waypoints: `evaluate(T)` scores them over
+// horizon T. Starts from the grid index `index` whose evaluation is `best`; returns the
+// index of the best-ranking horizon found (`best` updated), changing only for a strictly
+// better one. Every grid horizon when there are at most 64, else 33 evenly spaced ones
+// and a golden-section search between the neighbours of the best of them (≈ 50
+// evaluations). Deterministic; returns early when `stop` is triggered.
+long searchHorizon(const HorizonGrid& grid, const std::function<Evaluation(double)>& evaluate,
+                   long index, Evaluation& best, const std::stop_token& stop) {
+  long bestIndex = index;
   auto probe = [&](long i) {
-    candidate[t] = grid.at(i);
-    const Evaluation e = evaluator.evaluate(candidate);
+    const Evaluation e = evaluate(grid.at(i));
     if (better(e, best)) {
       best = e;
-      z[t] = candidate[t];
+      bestIndex = i;
     }
     return e;
   };
-  const long n = grid.size();
-  const long current = grid.indexOf(z[t]);
   auto scan = [&](long from, long to) {
     for (long i = from; i <= to && !stop.stop_requested(); ++i) {
-      if (i != current) {
+      if (i != index) {
         probe(i);
       }
     }
   };
+  const long n = grid.size();
   if (n <= 64) {
     scan(0, n - 1);
-    return;
+    return bestIndex;
   }
   constexpr long kCoarse = 33;
   const long spacing = (n - 1 + kCoarse - 2) / (kCoarse - 1);  // ⌈(n − 1)/32⌉
@@ -304,8 +262,7 @@ void refineHorizon(const HorizonGrid& grid, SampleEvaluator& evaluator, Eigen::V
   }
   // Golden section on the bracket around the best so far, assuming the ranking is
   // unimodal there; every probe can become the best.
-  const long c = grid.indexOf(z[t]);
-  long lo = std::max(0L, c - spacing), hi = std::min(n - 1, c + spacing);
+  long lo = std::max(0L, bestIndex - spacing), hi = std::min(n - 1, bestIndex + spacing);
   const double r = 0.5 * (std::sqrt(5.0) - 1.0);
   while (hi - lo > 2 && !stop.stop_requested()) {
     const double span = static_cast<double>(hi - lo);
@@ -320,6 +277,7 @@ void refineHorizon(const HorizonGrid& grid, SampleEvaluator& evaluator, Eigen::V
     }
   }
   scan(lo, hi);
+  return bestIndex;
 }
 
 }  // namespace
@@ -424,7 +382,7 @@ IterationPaths iterationPaths(const PlanningProblem& problem,
 
 void decodeWaypoints(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
                      std::vector<Matrix3d>& attitudes) {
-  const auto m = static_cast<int>(z.size() / 7);  // a trailing T is not a whole waypoint
+  const auto m = static_cast<int>(z.size() / 7);
   positions.resize(3, m);
   attitudes.resize(m);
   for (int i = 0; i < m; ++i) {
@@ -517,39 +475,18 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
   std::vector<Matrix3d> attitudes;
   gen->straightLineWaypoints(positions, attitudes);
   CrossEntropyProblem ce;
+  ce.initialMean = encodeWaypoints(positions, attitudes);
   const int m = problem.generator.waypoints;
-  // A free horizon is the last coordinate, after the 7m waypoint coordinates (which
-  // iterationPaths and decodeWaypoints read), on the grid of whole control steps.
-  std::optional<HorizonGrid> grid;
-  if (problem.freeHorizon) {
-    grid.emplace(*problem.freeHorizon, problem.generator.controlStep);
-  }
-  const int n = 7 * m + (grid ? 1 : 0);
-  ce.initialMean.resize(n);
-  ce.initialMean.head(7 * m) = encodeWaypoints(positions, attitudes);
   const double span = (boundary.goalPosition - boundary.start.x).norm();
   const double sigma =
       problem.positionSpread > 0.0 ? problem.positionSpread : 0.5 * std::max(0.5, span);
-  Eigen::VectorXd diag(n);
+  Eigen::VectorXd diag(7 * m);
   for (int i = 0; i < m; ++i) {
     diag.segment<3>(7 * i).setConstant(sigma * sigma);
     diag.segment<4>(7 * i + 3).setConstant(problem.attitudeSpread * problem.attitudeSpread);
   }
-  if (grid) {
-    // Mean: the guess; σ: half the distance from it to the farther end of the range, so
-    // that ±2σ reaches both ends (at least one control step).
-    const double guess = grid->snap(problem.generator.horizon);
-    const double sigmaT = std::max(0.5 * std::max(guess - grid->lowest(), grid->highest() - guess),
-                                   problem.generator.controlStep);
-    ce.initialMean[n - 1] = guess;
-    diag[n - 1] = sigmaT * sigmaT;
-  }
   ce.initialCovariance = diag.asDiagonal();
-  const HorizonGrid* gridPtr = grid ? &*grid : nullptr;
-  ce.project = [m, gridPtr](Eigen::VectorXd& z, const Eigen::VectorXd& mean) {
-    if (gridPtr != nullptr) {
-      z[z.size() - 1] = gridPtr->snap(z[z.size() - 1]);
-    }
+  ce.project = [m](Eigen::VectorXd& z, const Eigen::VectorXd& mean) {
     for (int i = 0; i < m; ++i) {
       auto q = z.segment<4>(7 * i + 3);
       const double n = q.norm();
@@ -567,35 +504,122 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       accelerationBounds(problem.vehicle, problem.layout,
                          std::min(problem.constraints.maxRate, problem.layout.maxRate()));
   const PlanningProblem* pp = &problem;
-  const TrajectoryGenerator* g = gen.get();
-  ce.makeEvaluator = [pp, g, accel, gridPtr]() -> std::unique_ptr<SampleEvaluator> {
-    return std::make_unique<WaypointEvaluator>(*pp, *g, accel, gridPtr);
+  auto evaluatorsFor = [pp, accel](const TrajectoryGenerator* g) {
+    return [pp, g, accel]() -> std::unique_ptr<SampleEvaluator> {
+      return std::make_unique<WaypointEvaluator>(*pp, *g, accel);
+    };
   };
 
-  CrossEntropyOptimizer optimizer(problem.optimizer);
-  optimizer.setObserver(observer);
-  const CrossEntropyResult result = optimizer.run(ce, stop);
-
   Plan out;
-  out.optimizerStatus = result.status;
-  out.iterations = result.statistics;
-  out.generator = gen;
-  if (result.bestZ.size() == 0) {
-    out.status = result.status == CrossEntropyStatus::Cancelled ? PlanStatus::Cancelled
-                                                                : PlanStatus::NoFeasiblePlan;
-    return out;
-  }
-  Eigen::VectorXd bestZ = result.bestZ;
-  if (grid) {
-    if (result.status != CrossEntropyStatus::Cancelled) {
-      Evaluation best = result.best;
-      refineHorizon(*grid, *ce.makeEvaluator(), bestZ, best, stop);
+  Eigen::VectorXd bestZ;
+  if (!problem.freeHorizon) {
+    ce.makeEvaluator = evaluatorsFor(gen.get());
+    CrossEntropyOptimizer optimizer(problem.optimizer);
+    optimizer.setObserver(observer);
+    CrossEntropyResult result = optimizer.run(ce, stop);
+    out.optimizerStatus = result.status;
+    out.iterations = std::move(result.statistics);
+    bestZ = std::move(result.bestZ);
+  } else {
+    // Free horizon: alternate between the waypoints at a fixed T (a cross-entropy stage,
+    // warm-started from the previous stage's distribution) and T for fixed waypoints (a
+    // line search over the grid of whole control steps), starting from the guess.
+    const HorizonGrid grid(*problem.freeHorizon, problem.generator.controlStep);
+    const auto started = std::chrono::steady_clock::now();
+    const int stages = std::min(kHorizonStages, problem.optimizer.maxIterations);
+    int remaining = problem.optimizer.maxIterations;
+    long index = grid.indexOf(problem.generator.horizon);
+    Evaluation best;  // of bestZ over grid.at(bestIndex)
+    long bestIndex = index;
+    TrajectoryGenerator searchModel = *gen;  // moved along T by the line searches
+    WaypointEvaluator search(problem, searchModel, accel);
+    if (stop.stop_requested()) {
+      out.optimizerStatus = CrossEntropyStatus::Cancelled;
+    }
+    for (int s = 0; s < stages && remaining > 0 && !stop.stop_requested(); ++s) {
+      GeneratorOptions o = problem.generator;
+      o.horizon = grid.at(index);
+      const TrajectoryGenerator model(problem.vehicle, problem.environment, problem.layout,
+                                      boundary, o);
+      ce.makeEvaluator = evaluatorsFor(&model);
+      CrossEntropySettings settings = problem.optimizer;
+      settings.maxIterations = (remaining + stages - s - 1) / (stages - s);
+      settings.seed = problem.optimizer.seed + static_cast<std::uint64_t>(s) * kSeedStride;
+      // Iterations are numbered, timed and "best so far" across the stages.
+      const auto offset = static_cast<int>(out.iterations.size());
+      const double before =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      const Eigen::VectorXd carriedZ = bestZ;
+      const Evaluation carried = best;
+      auto continued = [&](const CrossEntropyStatistics& st) {
+        CrossEntropyStatistics c = st;
+        c.iteration += offset;
+        c.elapsedSeconds += before;
+        if (carriedZ.size() > 0 && carried.feasible()) {
+          c.bestCost = std::min(c.bestCost, carried.cost);
+        }
+        return c;
+      };
+      CrossEntropyOptimizer optimizer(settings);
+      if (observer) {
+        optimizer.setObserver([&](const CrossEntropyIteration& it) {
+          const CrossEntropyStatistics c = continued(it.statistics);
+          const bool keep = carriedZ.size() > 0 && better(carried, it.best);
+          observer(CrossEntropyIteration{c, it.samples, it.evaluations, it.elite,
+                                         keep ? carriedZ : it.bestZ, keep ? carried : it.best,
+                                         it.mixture});
+        });
+      }
+      const CrossEntropyResult result = optimizer.run(ce, stop);
+      for (const CrossEntropyStatistics& st : result.statistics) {
+        out.iterations.push_back(continued(st));
+      }
+      out.optimizerStatus = result.status;
+      remaining -= result.iterations;
+      if (result.bestZ.size() == 0) {
+        break;  // cancelled before a sample was evaluated
+      }
+      if (bestZ.size() == 0 || better(result.best, best)) {
+        bestZ = result.bestZ;
+        best = result.best;
+        bestIndex = index;
+      }
+      if (result.status == CrossEntropyStatus::Cancelled) {
+        break;
+      }
+      // The best horizon for this stage's best waypoints.
+      Evaluation e = result.best;
+      const long next = searchHorizon(
+          grid,
+          [&](double T) {
+            searchModel.setHorizon(T);
+            return search.evaluate(result.bestZ);
+          },
+          index, e, stop);
+      if (better(e, best)) {
+        bestZ = result.bestZ;
+        best = e;
+        bestIndex = next;
+      }
+      if (next == index && result.status == CrossEntropyStatus::Converged) {
+        break;  // neither the waypoints nor the horizon move any more
+      }
+      index = next;
+      ce.initialMean = result.mixture.overallMean();
+      const Eigen::MatrixXd S = result.mixture.overallCovariance();
+      ce.initialCovariance = 0.5 * (S + S.transpose());
     }
     GeneratorOptions o = problem.generator;  // the model at the chosen horizon
-    o.horizon = grid->snap(bestZ[n - 1]);
+    o.horizon = grid.at(bestIndex);
     gen = std::make_shared<const TrajectoryGenerator>(problem.vehicle, problem.environment,
                                                       problem.layout, boundary, o);
-    out.generator = gen;
+  }
+  out.generator = gen;
+  if (bestZ.size() == 0) {
+    out.status = out.optimizerStatus == CrossEntropyStatus::Cancelled || stop.stop_requested()
+                     ? PlanStatus::Cancelled
+                     : PlanStatus::NoFeasiblePlan;
+    return out;
   }
   decodeWaypoints(bestZ, out.waypoints, out.waypointAttitudes);
   gen->generate(out.waypoints, out.waypointAttitudes, out.motion, out.trajectory);
@@ -609,8 +633,9 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
           std::min(out.minClearance, problem.collision->clearance(p.state.R, p.state.x));
     }
   }
-  if (result.status == CrossEntropyStatus::Cancelled || (grid && stop.stop_requested())) {
-    out.status = PlanStatus::Cancelled;  // (a stop during the horizon's line search too)
+  if (out.optimizerStatus == CrossEntropyStatus::Cancelled ||
+      (problem.freeHorizon && stop.stop_requested())) {
+    out.status = PlanStatus::Cancelled;  // (a free horizon: also a stop during a line search)
   } else {
     out.status = e.feasible() ? PlanStatus::Planned : PlanStatus::NoFeasiblePlan;
   }

@@ -12,10 +12,9 @@
 #include "planner/metrics.hpp"
 
 /// Planning (§V): cross-entropy optimisation of the waypoints z = (x_i, q_i), i = 1..m,
-/// z ∈ R^{7m} (with a free horizon, z = (x_i, q_i, T) ∈ R^{7m+1}: the duration is the last
-/// coordinate and is optimised jointly with the waypoints), each sample mapped to exact
-/// controls by the trajectory generator and scored by its cost; samples that violate a
-/// constraint are discarded by the optimizer.
+/// z ∈ R^{7m}, each sample mapped to exact controls by the trajectory generator and
+/// scored by its cost; samples that violate a constraint are discarded by the optimizer.
+/// A free horizon T is optimised in alternation with the waypoints (see plan()).
 namespace cubeplan::planner {
 
 /// A cone on a body axis: `sensor` (body) against `axis` (frame), half-angle in rad.
@@ -54,9 +53,9 @@ struct PlanningProblem {
   bool goalAttitudeFree = true;  ///< fully actuated: hold the start attitude at the goal
   GeneratorOptions generator;    ///< horizon T, waypoints m, control step h
   /// Set: T is free in [min, max] and optimised with the waypoints, `generator.horizon`
-  /// is the initial guess (within the range). The chosen T is a whole number of control
-  /// steps k·h (so every control interval is h long and the plan ends on the sample grid);
-  /// the range must contain one. Unset: T = generator.horizon.
+  /// is the initial guess (within the range). T is always a whole number of control
+  /// steps k·h, k ≥ 1 (every control interval is h long and the plan ends on the sample
+  /// grid); the range must contain one. Unset: T = generator.horizon.
   std::optional<HorizonRange> freeHorizon;
   PlanningConstraints constraints;
   CostModel cost = CostModel::ThrustTorque;
@@ -80,7 +79,7 @@ const char* toString(PlanStatus status);
 /// The result of planning: the best waypoints, their trajectory and controls.
 struct Plan {
   PlanStatus status = PlanStatus::NoFeasiblePlan;
-  CrossEntropyStatus optimizerStatus = CrossEntropyStatus::NoFeasible;
+  CrossEntropyStatus optimizerStatus = CrossEntropyStatus::NoFeasible;  ///< (free T: last stage)
   Eigen::Matrix3Xd waypoints;
   std::vector<Eigen::Matrix3d> waypointAttitudes;
   /// The model at the plan's horizon: options().horizon is T, the chosen one when the
@@ -95,8 +94,7 @@ struct Plan {
   std::vector<CrossEntropyStatistics> iterations;
 };
 
-/// Decodes z into waypoint positions and rotations (quaternions normalised): m = ⌊|z|/7⌋
-/// waypoints; a trailing coordinate (the free horizon T) is ignored.
+/// Decodes z into waypoint positions and rotations (quaternions normalised).
 void decodeWaypoints(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
                      std::vector<Eigen::Matrix3d>& attitudes);
 Eigen::VectorXd encodeWaypoints(const Eigen::Matrix3Xd& positions,
@@ -119,9 +117,17 @@ IterationPaths iterationPaths(const PlanningProblem& problem,
 
 /// Checks the problem (InvalidInput naming the field, including a start or goal pose that
 /// intersects an obstacle) and runs the optimizer. `observer` sees every iteration;
-/// `stop` cancels within one sample's time and returns the best plan so far. With a free
-/// horizon, T is optimised with the waypoints and, after the last iteration, polished by
-/// a line search over T with the best waypoints fixed (docs/engine.md, Planning).
+/// `stop` cancels within one sample's time and returns the best plan so far.
+///
+/// Free horizon: block-coordinate descent in up to three stages that share the iteration
+/// limit. A stage runs the optimizer over the waypoints at a fixed T (the first at the
+/// guess, each later one warm-started from the previous stage's final distribution),
+/// then a line search over the grid of whole control steps in [min, max] finds the best
+/// T for that stage's best waypoints, which the next stage uses. The observer and
+/// Plan::iterations see the stages as one run (iterations numbered on, time and best cost
+/// so far carried over; the samples are waypoints only). The result is the best
+/// (waypoints, T) pair found, at least as good as every stage's best; it is a function
+/// of the problem and the seed alone (docs/engine.md, Planning).
 Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer& observer = {},
           std::stop_token stop = {});
 

@@ -302,8 +302,9 @@ bool withinBoundsAt(const cp::PlanningProblem& p, const cp::Plan& plan, double T
 }  // namespace
 
 TEST(PlanningFreeHorizon, ExpensiveFuelBuysALongerHorizonThanExpensiveTime) {
-  const cp::PlanningProblem cheapTime = freeHorizon(1e4);   // √(λF) beyond max
-  const cp::PlanningProblem cheapFuel = freeHorizon(1e-2);  // as short as the thrust allows
+  const cp::PlanningProblem cheapTime = freeHorizon(1e4);  // √(λF) beyond max
+  cp::PlanningProblem cheapFuel = freeHorizon(1e-2);       // as short as the thrust allows
+  cheapFuel.freeHorizon->min = 10.0;                       // below what the thrust allows
   const cp::Plan slow = cp::plan(cheapTime);
   const cp::Plan fast = cp::plan(cheapFuel);
   expectExecutablePlan(cheapTime, slow);
@@ -317,9 +318,8 @@ TEST(PlanningFreeHorizon, ExpensiveFuelBuysALongerHorizonThanExpensiveTime) {
   // bound allows for the plan's waypoints (one step less breaks a bound).
   EXPECT_EQ(chosenHorizon(slow), cheapTime.freeHorizon->max);
   const double T = chosenHorizon(fast);
-  if (T > cheapFuel.freeHorizon->min) {
-    EXPECT_FALSE(withinBoundsAt(cheapFuel, fast, T - cheapFuel.generator.controlStep));
-  }
+  EXPECT_GT(T, cheapFuel.freeHorizon->min);
+  EXPECT_FALSE(withinBoundsAt(cheapFuel, fast, T - cheapFuel.generator.controlStep));
   EXPECT_LT(T, 60.0);  // the thrust bound allows about 21 s for 1 m along a cubic
 }
 
@@ -331,37 +331,75 @@ TEST(PlanningFreeHorizon, FuelCostTakesTheLongestHorizon) {
   EXPECT_EQ(chosenHorizon(plan), p.freeHorizon->max);
 }
 
-TEST(PlanningFreeHorizon, EverySampleHorizonStaysInRangeOnTheStepGrid) {
-  cp::PlanningProblem p = freeHorizon(100.0);
-  p.freeHorizon = cp::HorizonRange{40.2, 90.9};  // ends off the 0.5 s grid
-  p.generator.horizon = 40.2;                    // guess at the lower end: half the draws below
-  p.optimizer.maxIterations = 4;
+TEST(PlanningFreeHorizon, TheHorizonStaysInRangeOnTheStepGrid) {
+  struct Case {
+    cp::HorizonRange range;
+    double guess;
+    double lowest, highest;  // the multiples of h = 0.5 s in the range
+  };
+  for (const Case& c : {Case{{40.2, 90.9}, 40.2, 40.5, 90.5},       // ends off the grid
+                        Case{{40.2, 90.9}, 90.9, 40.5, 90.5},       // guess at either end
+                        Case{{100.1, 100.6}, 100.3, 100.5, 100.5},  // one grid point
+                        Case{{0.0, 60.0}, 60.0, 0.5, 60.0}}) {      // min 0: one step
+    cp::PlanningProblem p = freeHorizon(100.0);
+    p.freeHorizon = c.range;
+    p.generator.horizon = c.guess;
+    p.optimizer.maxIterations = 4;
+    const cp::Plan plan = cp::plan(p);
+    ASSERT_EQ(plan.status, cp::PlanStatus::Planned) << c.range.min << " " << c.range.max;
+    const double T = chosenHorizon(plan);
+    EXPECT_GE(T, c.lowest);
+    EXPECT_LE(T, c.highest);
+    EXPECT_NEAR(T / 0.5, std::round(T / 0.5), 1e-9);
+    EXPECT_EQ(plan.trajectory.points.back().t, T);
+    EXPECT_TRUE(plan.metrics.withinBounds());
+  }
+}
+
+TEST(PlanningFreeHorizon, IterationsContinueAcrossTheStages) {
+  // The observer and plan.iterations see one run: iterations numbered 0, 1, 2, … within
+  // the iteration limit, time and best cost so far monotone, samples of 7m coordinates
+  // that iterationPaths turns into polylines.
+  const cp::PlanningProblem p = freeHorizon(100.0);
   const int m = p.generator.waypoints;
-  double lowest = 1e300, highest = 0.0;
-  int seen = 0;
+  std::vector<cp::CrossEntropyStatistics> seen;
   const cp::Plan plan = cp::plan(p, [&](const cp::CrossEntropyIteration& it) {
-    for (const Eigen::VectorXd& z : it.samples) {
-      ASSERT_EQ(z.size(), 7 * m + 1);
-      const double T = z[7 * m];
-      lowest = std::min(lowest, T);
-      highest = std::max(highest, T);
-      EXPECT_NEAR(T / 0.5, std::round(T / 0.5), 1e-9);
-      ++seen;
+    seen.push_back(it.statistics);
+    ASSERT_EQ(it.samples.size(), static_cast<std::size_t>(p.optimizer.samples));
+    EXPECT_EQ(it.samples[0].size(), 7 * m);
+    if (it.statistics.bestCost < std::numeric_limits<double>::infinity()) {
+      EXPECT_EQ(it.best.cost, it.statistics.bestCost);
     }
-    // The polylines the views draw are the waypoints, whatever follows them in z.
     const cp::IterationPaths paths = cp::iterationPaths(p, it);
     ASSERT_EQ(paths.samples.size(), it.samples.size());
     for (int i = 0; i < m; ++i)
       EXPECT_EQ(paths.samples[0].col(i + 1), it.samples[0].segment<3>(7 * i));
   });
-  EXPECT_EQ(seen, 4 * p.optimizer.samples);
-  EXPECT_GE(lowest, 40.5);
-  EXPECT_LE(highest, 90.5);
-  EXPECT_LT(lowest, 45.0);  // the draws explore the range...
-  EXPECT_GT(highest, 70.0);
   ASSERT_EQ(plan.status, cp::PlanStatus::Planned);
-  EXPECT_GE(chosenHorizon(plan), 40.5);  // ...and the plan stays within it
-  EXPECT_LE(chosenHorizon(plan), 90.5);
+  ASSERT_EQ(seen.size(), plan.iterations.size());
+  ASSERT_LE(seen.size(), static_cast<std::size_t>(p.optimizer.maxIterations));
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    EXPECT_EQ(seen[i].iteration, static_cast<int>(i));
+    EXPECT_EQ(plan.iterations[i].iteration, static_cast<int>(i));
+    EXPECT_EQ(plan.iterations[i].bestCost, seen[i].bestCost);
+    if (i > 0) {
+      EXPECT_GE(seen[i].elapsedSeconds, seen[i - 1].elapsedSeconds);
+      EXPECT_LE(seen[i].bestCost, seen[i - 1].bestCost);
+    }
+  }
+  EXPECT_LE(plan.cost, plan.iterations.back().bestCost);  // the last line search only helps
+}
+
+TEST(PlanningFreeHorizon, AGuessTooShortForTheThrustStillPlans) {
+  // 1 m in 5 s needs more than ten times the T10's thrust: the first stage finds nothing
+  // feasible, and the line search over T for its least-violating waypoints moves on.
+  cp::PlanningProblem p = freeHorizon(100.0);
+  p.freeHorizon = cp::HorizonRange{5.0, 400.0};
+  p.generator.horizon = 5.0;
+  const cp::Plan plan = cp::plan(p);
+  expectExecutablePlan(p, plan);
+  EXPECT_TRUE(plan.iterations.front().infeasible);
+  EXPECT_GT(chosenHorizon(plan), 20.0);
 }
 
 TEST(PlanningFreeHorizon, SameSeedSamePlanWhateverTheThreadCount) {
