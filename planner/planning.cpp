@@ -609,6 +609,15 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       const Eigen::MatrixXd S = result.mixture.overallCovariance();
       ce.initialCovariance = 0.5 * (S + S.transpose());
     }
+    // The stages' status as one run's: cancelled, no feasible sample at all, or the last
+    // stage's ending (converged or out of iterations) with a feasible best.
+    if (out.optimizerStatus != CrossEntropyStatus::Cancelled) {
+      if (bestZ.size() == 0 || !best.feasible()) {
+        out.optimizerStatus = CrossEntropyStatus::NoFeasible;
+      } else if (out.optimizerStatus == CrossEntropyStatus::NoFeasible) {
+        out.optimizerStatus = CrossEntropyStatus::MaxIterations;
+      }
+    }
     GeneratorOptions o = problem.generator;  // the model at the chosen horizon
     o.horizon = grid.at(bestIndex);
     gen = std::make_shared<const TrajectoryGenerator>(problem.vehicle, problem.environment,

@@ -79,7 +79,9 @@ const char* toString(PlanStatus status);
 /// The result of planning: the best waypoints, their trajectory and controls.
 struct Plan {
   PlanStatus status = PlanStatus::NoFeasiblePlan;
-  CrossEntropyStatus optimizerStatus = CrossEntropyStatus::NoFeasible;  ///< (free T: last stage)
+  /// With a free horizon: of the stages taken as one run (NoFeasible only when no stage
+  /// found a feasible sample; Converged when the last stage converged).
+  CrossEntropyStatus optimizerStatus = CrossEntropyStatus::NoFeasible;
   Eigen::Matrix3Xd waypoints;
   std::vector<Eigen::Matrix3d> waypointAttitudes;
   /// The model at the plan's horizon: options().horizon is T, the chosen one when the

@@ -436,6 +436,22 @@ TEST(PlanningFreeHorizon, StopReturnsTheBestPlanSoFarAtItsOwnHorizon) {
   EXPECT_TRUE(std::isfinite(plan.cost));
 }
 
+TEST(PlanningFreeHorizon, AConstraintNoHorizonMeetsIsReported) {
+  // T10 holds its attitude, so a sun keep-out cone around its sensor's fixed direction
+  // fails at every T: no plan, and the optimizer says none was feasible.
+  cp::PlanningProblem p = freeHorizon(100.0);
+  p.optimizer.maxIterations = 3;
+  p.constraints.keepOut =
+      cp::ConeConstraint{Vector3d::UnitZ(), 20.0 * std::numbers::pi / 180.0, Vector3d::UnitZ()};
+  p.attitudeSpread = 1e-6;
+  const cp::Plan plan = cp::plan(p);
+  EXPECT_EQ(plan.status, cp::PlanStatus::NoFeasiblePlan);
+  EXPECT_EQ(plan.optimizerStatus, cp::CrossEntropyStatus::NoFeasible);
+  EXPECT_GT(plan.violation, 0.0);
+  EXPECT_GE(chosenHorizon(plan), p.freeHorizon->min);
+  EXPECT_LE(chosenHorizon(plan), p.freeHorizon->max);
+}
+
 TEST(PlanningFreeHorizon, BadRangesAreRejectedNamingTheField) {
   auto fieldOf = [](const cp::PlanningProblem& p) -> std::string {
     try {
