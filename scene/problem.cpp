@@ -1,6 +1,9 @@
 #include "scene/problem.hpp"
 
 #include <algorithm>
+#include <string>
+
+#include "planner/errors.hpp"
 
 namespace cubeplan::scene {
 
@@ -42,6 +45,19 @@ ScenarioProblem makePlanningProblem(const Scenario& s) {
   p.optimizer.seed = s.planner.seed;
   p.optimizer.threads = s.planner.threads;
   p.optimizer.minElite = std::min(p.optimizer.minElite, p.optimizer.eliteSize());
+  if (p.freeHorizon) {
+    // The range's own rules are checked on load; whether it holds a whole number of
+    // control steps is the planner's: report it with the file, as a scenario error.
+    try {
+      p.validate();
+    } catch (const planner::InvalidInput& e) {
+      if (e.field().rfind("horizon.", 0) == 0) {
+        throw ScenarioError(s.sourcePath, e.field(),
+                            std::string(e.what()).substr(e.field().size() + 2));
+      }
+      throw;
+    }
+  }
   if (!s.obstacles.empty()) {
     out.world = std::make_shared<const CollisionWorld>(buildCollisionWorld(s, &out.warnings));
     p.collision = out.world;

@@ -48,13 +48,14 @@ TEST(ScenarioProblem, AFreeHorizonWithoutMinimumStartsAtOneControlStep) {
   EXPECT_NO_THROW(sp.problem.validate());
 }
 
-TEST(ScenarioProblem, ARangeWithoutAWholeControlStepIsRejectedNamingHorizonMax) {
-  const cs::ScenarioProblem sp = cs::makePlanningProblem(
-      parse({{"free", true}, {"min", 100.1}, {"max", 100.4}, {"duration", 100.2}}));
+TEST(ScenarioProblem, ARangeWithoutAWholeControlStepIsAScenarioErrorNamingHorizonMax) {
   try {
-    sp.problem.validate();
+    cs::makePlanningProblem(
+        parse({{"free", true}, {"min", 100.1}, {"max", 100.4}, {"duration", 100.2}}));
     FAIL() << "accepted";
-  } catch (const cubeplan::planner::InvalidInput& e) {
+  } catch (const cs::ScenarioError& e) {
+    EXPECT_EQ(e.file(), "test.json");
     EXPECT_EQ(e.field(), "horizon.max");
+    EXPECT_NE(e.problem().find("control steps"), std::string::npos) << e.what();
   }
 }
