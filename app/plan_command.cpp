@@ -349,18 +349,12 @@ int runPlan(const PlanOptions& o) {
   const std::string cmds =
       o.minOnTime ? planner::commandsCsv(*plan.timeline, o.rate, planner::PwmOptions{*o.minOnTime})
                   : planner::commandsCsv(*plan.timeline, o.rate);
-  // The CCSDS files carry the rows of trajectory.csv: t = k / rate from 0 to T, the last
-  // row at T exactly (as planner::trajectoryCsv samples; `check` compares them).
-  std::vector<double> times;
+  // The CCSDS files carry the rows of trajectory.csv (planner::exportTimes; `check`
+  // compares them).
+  const std::vector<double> times = planner::exportTimes(plan.timeline->duration(), o.rate);
   std::vector<planner::State> states;
-  {
-    const double T = plan.timeline->duration();
-    const int n = static_cast<int>(std::floor(T * o.rate + 1e-9)) + 1;
-    for (int k = 0; k < n; ++k) {
-      const double t = (k == n - 1 && std::abs(k / o.rate - T) < 1e-9) ? T : k / o.rate;
-      times.push_back(t);
-      states.push_back(plan.timeline->at(t).state);
-    }
+  for (const double t : times) {
+    states.push_back(plan.timeline->at(t).state);
   }
   const planner::CcsdsMetadata meta = ccsdsMetadata(s, o.epoch);
   const std::string oem = planner::oemText(times, states, meta);

@@ -12,11 +12,6 @@ namespace cubeplan::planner {
 
 namespace {
 
-int rowCount(double horizon, double rate) {
-  requirePositive(rate, "export.rate");
-  return static_cast<int>(std::floor(horizon * rate + 1e-9)) + 1;
-}
-
 void appendNumber(std::string& out, double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.12g", v);
@@ -25,13 +20,29 @@ void appendNumber(std::string& out, double v) {
 
 }  // namespace
 
+std::vector<double> exportTimes(double horizon, double rate) {
+  requirePositive(rate, "export.rate");
+  const int n = static_cast<int>(std::floor(horizon * rate + 1e-9)) + 1;
+  std::vector<double> t;
+  t.reserve(static_cast<std::size_t>(n) + 1);
+  for (int k = 0; k < n; ++k) {
+    t.push_back(k / rate);
+  }
+  if (std::abs(t.back() - horizon) < 1e-9) {
+    t.back() = horizon;
+  } else {
+    t.push_back(horizon);  // T is not a whole number of rows: a last, shorter interval
+  }
+  return t;
+}
+
 std::string trajectoryCsv(const PlannedMotion& motion, double rate) {
   const double T = motion.duration();
-  const int n = rowCount(T, rate);
+  const std::vector<double> times = exportTimes(T, rate);
+  const auto n = times.size();
   std::string out = "t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz\n";
   out.reserve(out.size() + static_cast<std::size_t>(n) * 200);
-  for (int k = 0; k < n; ++k) {
-    const double t = (k == n - 1 && std::abs(k / rate - T) < 1e-9) ? T : k / rate;
+  for (const double t : times) {
     const TrajectoryPoint p = motion.at(t);
     const Eigen::Quaterniond q = so3::toQuaternion(p.state.R);
     const double row[14] = {t,
@@ -63,7 +74,8 @@ namespace {
 std::string commandRows(const PlannedMotion& motion, double rate, const PwmOptions* pwm) {
   const ThrusterLayout& layout = motion.layout();
   const double T = motion.duration();
-  const int n = rowCount(T, rate);
+  const std::vector<double> times = exportTimes(T, rate);
+  const auto n = times.size();
   std::string out = "t,force_x,force_y,force_z,torque_x,torque_y,torque_z";
   for (const std::string& name : layout.actuatorNames()) {
     out += ',' + name;
@@ -77,9 +89,9 @@ std::string commandRows(const PlannedMotion& motion, double rate, const PwmOptio
   out += '\n';
   Eigen::VectorXd u(layout.actuatorCount());
   std::vector<double> balance(thrusters.size(), 0.0);  // on-time owed to each valve, s
-  for (int k = 0; k < n; ++k) {
-    const double t0 = k / rate;
-    const double t1 = std::min((k + 1) / rate, T);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t0 = times[k];
+    const double t1 = k + 1 < n ? times[k + 1] : T;
     Wrench mean;
     if (t1 > t0 + 1e-12) {
       mean = motion.meanWrench(t0, t1);
@@ -87,8 +99,7 @@ std::string commandRows(const PlannedMotion& motion, double rate, const PwmOptio
     Eigen::Matrix<double, 6, 1> w;
     w << mean.torque, mean.force;
     layout.allocateInto(w, u);
-    const double t = (k == n - 1 && std::abs(t0 - T) < 1e-9) ? T : t0;
-    appendNumber(out, t);
+    appendNumber(out, t0);
     for (int i = 0; i < 3; ++i) {
       out += ',';
       appendNumber(out, mean.force[i]);

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "planner/planned_motion.hpp"
 
@@ -10,6 +11,11 @@ namespace cubeplan::planner {
 /// `t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz` at `rate` Hz from 0 to T inclusive (the last
 /// row at T exactly): position and velocity in the frame, attitude body→frame as a unit
 /// quaternion with qw ≥ 0, ω in body axes.
+/// The row times of the exports: k / rate for k = 0, 1, … up to T, and T itself as the
+/// last row (exactly; an extra, shorter last interval when T·rate is not a whole number).
+/// InvalidInput "export.rate" unless rate > 0.
+std::vector<double> exportTimes(double horizon, double rate);
+
 std::string trajectoryCsv(const PlannedMotion& motion, double rate);
 std::string trajectoryCsv(const TrajectoryGenerator& generator, const Motion& motion, double rate);
 

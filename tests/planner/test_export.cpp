@@ -153,3 +153,39 @@ TEST(Export, PwmOnTimesCarryTheImpulseWithinOneMinimumBit) {
   EXPECT_EQ(cp::parseCommandsCsv(pwm).wrench.size(), cp::parseCommandsCsv(plain).wrench.size());
   EXPECT_THROW((void)cp::commandsCsv(*timeline, rate, cp::PwmOptions{0.0}), cp::InvalidInput);
 }
+
+TEST(Export, RowsEndAtTheHorizonEvenWhenItIsNotAWholeNumberOfRows) {
+  EXPECT_EQ(cp::exportTimes(1.0, 10.0).size(), 11u);
+  const std::vector<double> t = cp::exportTimes(1.05, 10.0);
+  ASSERT_EQ(t.size(), 12u);
+  EXPECT_DOUBLE_EQ(t[10], 1.0);
+  EXPECT_EQ(t.back(), 1.05);  // exactly T: the last interval, [1.0, 1.05], is shorter
+  EXPECT_THROW((void)cp::exportTimes(1.0, 0.0), cp::InvalidInput);
+  // A plan over T = 120.05 s: both files end at T and the commands' impulse is complete.
+  cp::BoundaryConditions bc;
+  bc.goalPosition = Vector3d(0.3, 0.0, 0.0);
+  cp::GeneratorOptions opt;
+  opt.horizon = 120.05;
+  opt.waypoints = 1;
+  opt.controlStep = 0.05;
+  auto gen = std::make_shared<const cp::TrajectoryGenerator>(cp::Vehicle{}, cp::Environment::none(),
+                                                             cp::ThrusterLayout::t10(), bc, opt);
+  Eigen::Matrix3Xd wp(3, 1);
+  wp.col(0) = Vector3d(0.15, 0.05, 0.0);
+  std::vector<Matrix3d> att{Matrix3d::Identity()};
+  cp::Motion motion;
+  cp::SampledTrajectory traj;
+  gen->generate(wp, att, motion, traj);
+  const auto timeline = cp::makeSplineMotion(gen, motion);
+  const cp::CommandSequence seq = cp::parseCommandsCsv(cp::commandsCsv(*timeline, 10.0));
+  EXPECT_EQ(seq.t.back(), 120.05);
+  const cp::Integrator integrator(cp::Vehicle{}, cp::Environment::none());
+  cp::State s = timeline->at(0.0).state;
+  for (std::size_t k = 0; k + 1 < seq.t.size(); ++k) {
+    const cp::Wrench w = seq.wrench[k];
+    s = integrator.integrate(s, seq.t[k], seq.t[k + 1], 0.05,
+                             [&w](double, const cp::State&) { return w; });
+  }
+  EXPECT_LT((s.x - bc.goalPosition).norm(), 1e-4);
+  EXPECT_LT(s.v.norm(), 1e-5);
+}
