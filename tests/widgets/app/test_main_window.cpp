@@ -1,0 +1,514 @@
+// The CubePlan main window under Xvfb: menus and actions, the editor ↔ view wiring, a
+// short plan through the GUI path (runner → view, convergence chart, results, playback),
+// export, autosave and its restore offer, error dialogs, the unsaved-changes prompt.
+#include <QAction>
+#include <QApplication>
+#include <QDialogButtonBox>
+#include <QDir>
+#include <QDockWidget>
+#include <QDoubleSpinBox>
+#include <QFile>
+#include <QMessageBox>
+#include <QMimeData>
+#include <QPushButton>
+#include <QSignalSpy>
+#include <QStandardPaths>
+#include <QSurfaceFormat>
+#include <QTemporaryDir>
+#include <QTest>
+#include <QTimer>
+#include <QUndoStack>
+#include <functional>
+#include <nlohmann/json.hpp>
+
+#include "app/gui/autosave.hpp"
+#include "app/gui/main_window.hpp"
+#include "planner/export.hpp"
+#include "scene/atomic_file.hpp"
+#include "widgets/editor/mesh_import_dialog.hpp"
+#include "widgets/editor/mission_document.hpp"
+#include "widgets/planning/convergence_chart.hpp"
+#include "widgets/planning/planner_runner.hpp"
+#include "widgets/planning/playback_bar.hpp"
+#include "widgets/planning/results_panel.hpp"
+#include "widgets/view/scene_view.hpp"
+
+using namespace cubeplan;
+using app::MainWindow;
+using widgets::ObjectRef;
+
+namespace {
+
+const QString kData = QStringLiteral(CUBEPLAN_TEST_DATA);
+
+QAction* action(QWidget* w, const char* name) {
+  auto* a = w->findChild<QAction*>(QString::fromLatin1(name));
+  if (a == nullptr) {
+    qWarning("no action %s", name);
+  }
+  return a;
+}
+
+QString readAll(const QString& path) {
+  QFile f(path);
+  return f.open(QIODevice::ReadOnly) ? QString::fromUtf8(f.readAll()) : QString();
+}
+
+// Answers the next modal message box (the prompt of a blocking call) by clicking the
+// button whose text is `button`; records the box's text.
+void answerNextBox(const QString& button, QString* text = nullptr) {
+  auto* timer = new QTimer(qApp);
+  timer->setInterval(20);
+  QObject::connect(timer, &QTimer::timeout, [timer, button, text] {
+    auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget());
+    if (box == nullptr) {
+      return;
+    }
+    for (QAbstractButton* b : box->buttons()) {
+      if (b->text().remove('&') == button) {
+        if (text != nullptr) {
+          *text = box->text();
+        }
+        timer->stop();
+        timer->deleteLater();
+        b->click();
+        return;
+      }
+    }
+  });
+  timer->start();
+}
+
+void closeErrorBoxes(QWidget* w) {
+  for (QMessageBox* box : w->findChildren<QMessageBox*>("errorMessage")) {
+    box->close();
+  }
+}
+
+}  // namespace
+
+class TestMainWindow : public QObject {
+  Q_OBJECT
+
+ private slots:
+  void initTestCase();
+  void opensWithDocksAndMenus();
+  void examplesViaTheMenu();
+  void undoRedoViaActions();
+  void viewPickingAndDragsAreEdits();
+  void failedOpenShowsAMessageAndKeepsTheScene();
+  void unsavedChangesPrompt();
+  void planThroughTheGui();
+  void screenshotWithAPlan();
+  void stopKeepsTheBestPlanSoFar();
+  void aPlanThatCannotStartSaysWhatToChange();
+  void autosaveAndRestore();
+  void dropOfAScenarioOpensIt();
+};
+
+void TestMainWindow::initTestCase() {
+  // Keep the user's settings and autosaves out of the test.
+  QStandardPaths::setTestModeEnabled(true);
+  QDir(app::Autosave::directory()).removeRecursively();
+}
+
+void TestMainWindow::opensWithDocksAndMenus() {
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  QCOMPARE(w.objectName(), QString("CubePlan"));
+  QVERIFY(w.windowTitle().startsWith("CubePlan"));
+  QCOMPARE(w.centralWidget(), static_cast<QWidget*>(w.sceneView()));
+  for (const char* dock : {"objectsDock", "inspectorDock", "vehicleDock", "environmentDock",
+                           "plannerDock", "resultsDock", "playbackDock"}) {
+    QVERIFY2(w.findChild<QDockWidget*>(dock) != nullptr, dock);
+  }
+  QCOMPARE(action(&w, "actionNew")->shortcut(), QKeySequence(QKeySequence::New));
+  QCOMPARE(action(&w, "actionSaveAs")->shortcut(), QKeySequence(QKeySequence::SaveAs));
+  QCOMPARE(action(&w, "actionPlan")->shortcut(), QKeySequence(Qt::Key_F5));
+  QCOMPARE(action(&w, "actionStop")->shortcut(), QKeySequence(Qt::Key_Escape));
+  QCOMPARE(action(&w, "actionFit")->shortcut(), QKeySequence("F"));
+  QVERIFY(action(&w, "actionRedo")->shortcuts().contains(QKeySequence("Ctrl+Shift+Z")));
+  QVERIFY(!action(&w, "actionStop")->isEnabled());
+  QVERIFY(!action(&w, "actionExportCommands")->isEnabled());  // no plan yet
+  QVERIFY(w.sceneView()->renderError().isEmpty());
+}
+
+void TestMainWindow::examplesViaTheMenu() {
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  for (const std::string& n : scene::builtinScenarioNames()) {
+    QVERIFY2(action(&w, ("actionExample_" + n).c_str()) != nullptr, n.c_str());
+  }
+  action(&w, "actionExample_crater-t10")->trigger();
+  QCOMPARE(QString::fromStdString(w.document()->scenario().name), QString("crater-t10"));
+  QCOMPARE(w.sceneView()->scenario().obstacles.size(), std::size_t(1));
+  QVERIFY(w.windowTitle().contains("crater-t10"));
+  QVERIFY(!w.isWindowModified());
+  action(&w, "actionExample_reconfiguration-acsz")->trigger();
+  QCOMPARE(w.sceneView()->scenario().obstacles.size(), std::size_t(5));
+  QVERIFY(w.document()->filePath().isEmpty());  // Save will ask for a file
+}
+
+void TestMainWindow::undoRedoViaActions() {
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  action(&w, "actionExample_reconfiguration-acsz")->trigger();
+  QAction* undo = action(&w, "actionUndo");
+  QAction* redo = action(&w, "actionRedo");
+  QVERIFY(!undo->isEnabled());
+
+  w.document()->setSelection(ObjectRef::obstacle(0));
+  QCOMPARE(w.sceneView()->selection(), ObjectRef::obstacle(0));
+  auto* y = w.findChild<QDoubleSpinBox*>("positionY");
+  QVERIFY(y != nullptr);
+  y->setValue(0.25);
+  QCOMPARE(w.document()->scenario().obstacles[0].position.y(), 0.25);
+  QCOMPARE(w.sceneView()->scenario().obstacles[0].position.y(), 0.25);  // the view follows
+  QVERIFY(w.isWindowModified());
+  QVERIFY(undo->isEnabled());
+
+  undo->trigger();
+  QCOMPARE(w.document()->scenario().obstacles[0].position.y(), 0.0);
+  QCOMPARE(w.sceneView()->scenario().obstacles[0].position.y(), 0.0);
+  QCOMPARE(y->value(), 0.0);
+  QVERIFY(!w.isWindowModified());
+  QVERIFY(redo->isEnabled());
+  redo->trigger();
+  QCOMPARE(w.sceneView()->scenario().obstacles[0].position.y(), 0.25);
+
+  action(&w, "actionAddBox")->trigger();
+  QCOMPARE(w.sceneView()->scenario().obstacles.size(), std::size_t(6));
+  QVERIFY(action(&w, "actionDelete")->isEnabled());
+  action(&w, "actionDelete")->trigger();
+  QCOMPARE(w.sceneView()->scenario().obstacles.size(), std::size_t(5));
+  undo->trigger();
+  undo->trigger();
+  undo->trigger();
+  QVERIFY(!w.document()->isModified());
+}
+
+void TestMainWindow::viewPickingAndDragsAreEdits() {
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  action(&w, "actionExample_reconfiguration-t10")->trigger();
+  // A pick in the view selects in the document (and so in the inspector).
+  emit w.sceneView()->objectPicked(ObjectRef::goal());
+  QCOMPARE(w.document()->selection(), ObjectRef::goal());
+  // The end of a handle drag is one undoable edit each.
+  emit w.sceneView()->objectMoved(ObjectRef::goal(), Eigen::Vector3d(1.1, 0.05, 0.0));
+  emit w.sceneView()->objectMoved(ObjectRef::goal(), Eigen::Vector3d(1.2, 0.05, 0.0));
+  QCOMPARE(w.document()->scenario().goal.position, Eigen::Vector3d(1.2, 0.05, 0.0));
+  QCOMPARE(w.document()->undoStack()->count(), 2);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  emit w.sceneView()->objectRotated(ObjectRef::obstacle(2), R);
+  QVERIFY(w.document()->scenario().obstacles[2].orientation.toRotationMatrix().isApprox(R, 1e-12));
+  emit w.sceneView()->objectRotated(ObjectRef::start(), R);
+  QVERIFY(w.document()->scenario().start.R.isApprox(R, 1e-12));
+  QCOMPARE(w.document()->undoStack()->count(), 4);
+  while (w.document()->undoStack()->canUndo()) {
+    action(&w, "actionUndo")->trigger();
+  }
+  QVERIFY(!w.document()->isModified());
+}
+
+void TestMainWindow::failedOpenShowsAMessageAndKeepsTheScene() {
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  action(&w, "actionExample_reconfiguration-acsz")->trigger();
+  const std::string before = scene::toJson(w.document()->scenario());
+  QVERIFY(!w.openFile(kData + "/scenarios/malformed.json"));
+  auto* box = w.findChild<QMessageBox*>("errorMessage");
+  QVERIFY(box != nullptr);
+  QVERIFY2(box->text().contains("malformed.json:4:38: invalid JSON"), qPrintable(box->text()));
+  QVERIFY(box->text().contains("unchanged"));
+  QCOMPARE(scene::toJson(w.document()->scenario()), before);
+  QCOMPARE(w.sceneView()->scenario().obstacles.size(), std::size_t(5));
+  closeErrorBoxes(&w);
+}
+
+void TestMainWindow::unsavedChangesPrompt() {
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  action(&w, "actionExample_reconfiguration-acsz")->trigger();
+  QVERIFY(w.document()->addSphere() >= 0);
+  QString text;
+  answerNextBox("Cancel", &text);
+  action(&w, "actionNew")->trigger();  // prompts; Cancel keeps everything
+  QVERIFY(text.contains("unsaved changes"));
+  QCOMPARE(w.document()->scenario().obstacles.size(), std::size_t(6));
+  answerNextBox("Discard");
+  action(&w, "actionNew")->trigger();
+  QVERIFY(w.document()->scenario().obstacles.empty());
+  QVERIFY(!w.document()->isModified());
+
+  // Save from the prompt writes the file (a titled document: no file dialog).
+  QTemporaryDir dir;
+  QVERIFY(w.saveTo(dir.filePath("mission.json")));
+  QVERIFY(w.recentFiles().contains(dir.filePath("mission.json")));
+  QVERIFY(w.document()->addBox() >= 0);
+  answerNextBox("Save");
+  QVERIFY(w.close());
+  QVERIFY(!w.document()->isModified());
+  QVERIFY(readAll(dir.filePath("mission.json")).contains("\"box\""));
+}
+
+namespace {
+
+// Plans the window's document with `samples` and `iterations` through the Plan action and
+// waits for the runner to finish.
+bool planWith(MainWindow& w, int samples, int iterations, std::uint64_t seed) {
+  scene::PlannerSpec p = w.document()->scenario().planner;
+  p.samples = samples;
+  p.iterations = iterations;
+  p.seed = seed;
+  w.document()->setPlannerSettings(p, w.document()->scenario().horizon);
+  QSignalSpy finished(w.runner(), &widgets::PlannerRunner::finished);
+  action(&w, "actionPlan")->trigger();
+  if (!w.runner()->isRunning() || !action(&w, "actionStop")->isEnabled() ||
+      action(&w, "actionPlan")->isEnabled()) {
+    return false;
+  }
+  return finished.wait(600000);
+}
+
+}  // namespace
+
+void TestMainWindow::planThroughTheGui() {
+  QTemporaryDir dir;
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  action(&w, "actionNew")->trigger();  // 1 m along x, no obstacles, T = 300 s
+  QSignalSpy progress(w.runner(), &widgets::PlannerRunner::progress);
+  QSignalSpy iterations(w.runner(), &widgets::PlannerRunner::iteration);
+  QVERIFY(planWith(w, 60, 2, 1));
+  QCOMPARE(progress.count(), 2);
+  QVERIFY(iterations.count() >= 1);  // throttled: at least the latest one
+
+  // The plan reached the view, the convergence chart, the results and playback.
+  const auto result = w.planResult();
+  QVERIFY(result != nullptr);
+  QCOMPARE(result->plan.status, planner::PlanStatus::Planned);
+  QVERIFY(w.sceneView()->hasPlan());
+  QCOMPARE(w.convergenceChart()->iterations().size(), std::size_t(2));
+  QCOMPARE(w.resultsPanel()->result(), result);
+  QCOMPARE(w.playbackBar()->duration(), 300.0);
+  w.playbackBar()->setTime(150.0);
+  QCOMPARE(w.sceneView()->playbackTime(), 150.0);
+  QCOMPARE(w.resultsPanel()->cursorTime(), 150.0);
+  QVERIFY(action(&w, "actionPlan")->isEnabled());
+  QVERIFY(!action(&w, "actionStop")->isEnabled());
+
+  // Export as the command line writes it; the commands parse back.
+  QVERIFY(action(&w, "actionExportCommands")->isEnabled());
+  const QString commands = dir.filePath("commands.csv");
+  QVERIFY(w.exportCommands(commands));
+  const planner::CommandSequence seq = planner::parseCommandsCsv(readAll(commands).toStdString());
+  QCOMPARE(seq.t.size(), std::size_t(3001));  // 10 Hz over 300 s, both ends
+  QCOMPARE(seq.t.back(), 300.0);
+  QVERIFY(readAll(commands).startsWith("t,force_x,force_y,force_z,torque_x,torque_y,torque_z,"));
+  QVERIFY(w.exportTrajectory(dir.filePath("trajectory.csv")));
+  QVERIFY(readAll(dir.filePath("trajectory.csv")).startsWith("t,x,y,z,vx,vy,vz,qw,qx,qy,qz"));
+  QVERIFY(w.exportViewImage(dir.filePath("view.png"), QSize(640, 400)));
+  QCOMPARE(QImage(dir.filePath("view.png")).size(), QSize(640, 400));
+
+  // Editing after planning keeps the plan shown until the next run.
+  QVERIFY(w.document()->setClearance(0.03));
+  QVERIFY(w.sceneView()->hasPlan());
+  w.document()->undoStack()->setClean();
+  // Another scenario: the plan of the old one goes.
+  action(&w, "actionExample_reconfiguration-t10")->trigger();
+  QVERIFY(!w.sceneView()->hasPlan());
+  QVERIFY(w.planResult() == nullptr);
+  QVERIFY(w.resultsPanel()->result() == nullptr);
+  QCOMPARE(w.playbackBar()->duration(), 0.0);
+  QVERIFY(!action(&w, "actionExportCommands")->isEnabled());
+}
+
+void TestMainWindow::screenshotWithAPlan() {
+  QTemporaryDir dir;
+  MainWindow w;
+  w.resize(1600, 960);
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  action(&w, "actionExample_reconfiguration-acsz")->trigger();
+  QVERIFY(planWith(w, 300, 6, 3));  // as the command line's test plans it
+  QCOMPARE(w.planResult()->plan.status, planner::PlanStatus::Planned);
+  w.playbackBar()->setTime(120.0);
+  w.document()->setSelection(ObjectRef::obstacle(0));
+  const QImage shot = w.windowImage();
+  QVERIFY(!shot.isNull());
+  QVERIFY(shot.save("/tmp/cubeplan-main.png"));
+  // The view's area is a rendered scene, not a blank rectangle.
+  const QRect area(w.sceneView()->mapTo(&w, QPoint(0, 0)), w.sceneView()->size());
+  const QImage viewPart = shot.copy(area);
+  QSet<QRgb> colours;
+  for (int y = 0; y < viewPart.height(); y += 7) {
+    for (int x = 0; x < viewPart.width(); x += 7) {
+      colours.insert(viewPart.pixel(x, y));
+    }
+  }
+  QVERIFY2(colours.size() > 50, qPrintable(QString::number(colours.size())));
+  QVERIFY(w.exportWindowImage(dir.filePath("window.png")));
+  QCOMPARE(QImage(dir.filePath("window.png")).size(), shot.size());
+}
+
+void TestMainWindow::stopKeepsTheBestPlanSoFar() {
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  action(&w, "actionNew")->trigger();
+  scene::PlannerSpec p = w.document()->scenario().planner;
+  p.samples = 200;
+  p.iterations = 500;
+  p.klTolerance = 0.0;  // would run all 500 iterations
+  QVERIFY(w.document()->setPlannerSettings(p, w.document()->scenario().horizon));
+  QSignalSpy progress(w.runner(), &widgets::PlannerRunner::progress);
+  QSignalSpy finished(w.runner(), &widgets::PlannerRunner::finished);
+  action(&w, "actionPlan")->trigger();
+  QVERIFY(progress.wait(300000));
+  action(&w, "actionStop")->trigger();
+  QVERIFY(finished.count() == 1 || finished.wait(300000));
+  const auto result = finished.front().front().value<std::shared_ptr<const widgets::PlanResult>>();
+  QVERIFY(result != nullptr);
+  QCOMPARE(result->plan.status, planner::PlanStatus::Cancelled);
+  QVERIFY(result->plan.iterations.size() < 500);
+  QVERIFY(!w.runner()->isRunning());
+  QVERIFY(action(&w, "actionPlan")->isEnabled());
+  w.document()->undoStack()->setClean();
+}
+
+void TestMainWindow::aPlanThatCannotStartSaysWhatToChange() {
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  QVERIFY(w.openFile(kData + "/scenarios/start-inside.json"));
+  const std::string before = scene::toJson(w.document()->scenario());
+  QSignalSpy failed(w.runner(), &widgets::PlannerRunner::failed);
+  action(&w, "actionPlan")->trigger();
+  QVERIFY(failed.wait(120000));
+  const QString message = failed.front().front().toString();
+  QVERIFY2(message.contains("start.position"), qPrintable(message));
+  auto* box = w.findChild<QMessageBox*>("planningError");
+  QVERIFY(box != nullptr && box->isVisible());
+  QVERIFY(box->text().contains("start.position"));
+  QCOMPARE(scene::toJson(w.document()->scenario()), before);  // the scene is unchanged
+  QVERIFY(!w.document()->isModified());
+  QVERIFY(w.planResult() == nullptr);
+  box->close();
+}
+
+void TestMainWindow::autosaveAndRestore() {
+  QDir(app::Autosave::directory()).removeRecursively();
+  {
+    MainWindow w;
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    action(&w, "actionExample_reconfiguration-acsz")->trigger();
+    QVERIFY(!w.autosave()->saveNow());  // unmodified: nothing to autosave
+    QVERIFY(w.document()->setObstacleRadius(0, 1.0) == false);
+    QVERIFY(w.document()->renameObstacle(0, "big-servicer"));
+    QVERIFY(w.autosave()->saveNow());
+    QVERIFY(QFile::exists(w.autosave()->file()));
+    QVERIFY(w.autosave()->lastError().isEmpty());
+    // This instance is alive: its autosave is not an orphan.
+    QVERIFY(app::Autosave::orphans().empty());
+    // A crash leaves the file behind; simulate it with a copy that has no live owner.
+    QVERIFY(QFile::copy(w.autosave()->file(),
+                        QDir(app::Autosave::directory()).filePath("crashed.json")));
+    // Saving the document removes its own autosave (nothing left to recover).
+    w.document()->undoStack()->setClean();
+    QVERIFY(!QFile::exists(w.autosave()->file()));
+    w.close();
+  }
+  const auto orphans = app::Autosave::orphans();
+  QCOMPARE(orphans.size(), std::size_t(1));
+  QCOMPARE(orphans[0].name, QString("reconfiguration-acsz"));
+
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  QString question;
+  answerNextBox("Restore", &question);
+  QVERIFY(w.offerRestore());
+  QVERIFY(question.contains("did not exit cleanly"));
+  QCOMPARE(w.document()->scenario().obstacles[0].name, std::string("big-servicer"));
+  QVERIFY(w.document()->isModified());
+  QVERIFY(w.isWindowModified());
+  QVERIFY(app::Autosave::orphans().empty());
+  QVERIFY(!w.offerRestore());  // offered once
+  w.document()->undoStack()->setClean();
+}
+
+void TestMainWindow::dropOfAScenarioOpensIt() {
+  QTemporaryDir dir;
+  scene::saveScenario(scene::loadBuiltinScenario("crater-acsz").scenario,
+                      dir.filePath("dropped.json").toStdString());
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  QMimeData data;
+  data.setUrls({QUrl::fromLocalFile(dir.filePath("dropped.json"))});
+  QDragEnterEvent enter(QPoint(400, 300), Qt::CopyAction, &data, Qt::LeftButton, Qt::NoModifier);
+  QApplication::sendEvent(&w, &enter);
+  QVERIFY(enter.isAccepted());
+  QDropEvent drop(QPointF(400, 300), Qt::CopyAction, &data, Qt::LeftButton, Qt::NoModifier);
+  QApplication::sendEvent(&w, &drop);
+  QTRY_COMPARE(w.document()->filePath(), dir.filePath("dropped.json"));
+  QCOMPARE(QString::fromStdString(w.document()->scenario().name), QString("crater-acsz"));
+
+  // A mesh file opens the import dialog; adding it is one more obstacle.
+  bool accepted = false;
+  QTimer poll;
+  poll.setInterval(20);
+  connect(&poll, &QTimer::timeout, this, [&] {
+    auto* d = qobject_cast<widgets::MeshImportDialog*>(QApplication::activeModalWidget());
+    if (d != nullptr && d->preview() && d->preview()->ok) {
+      d->setPosition({4.0, 4.0, 1.0});
+      d->accept();
+      accepted = true;
+    }
+  });
+  poll.start();
+  QMimeData mesh;
+  mesh.setUrls({QUrl::fromLocalFile(kData + "/eight.off")});
+  QDragEnterEvent enterMesh(QPoint(400, 300), Qt::CopyAction, &mesh, Qt::LeftButton,
+                            Qt::NoModifier);
+  QApplication::sendEvent(&w, &enterMesh);
+  QVERIFY(enterMesh.isAccepted());
+  QDropEvent dropMesh(QPointF(400, 300), Qt::CopyAction, &mesh, Qt::LeftButton, Qt::NoModifier);
+  QApplication::sendEvent(&w, &dropMesh);
+  QTRY_COMPARE_WITH_TIMEOUT(w.document()->scenario().obstacles.size(), std::size_t(2), 60000);
+  poll.stop();
+  QVERIFY(accepted);
+  QCOMPARE(w.document()->scenario().obstacles[1].name, std::string("eight"));
+  QCOMPARE(w.document()->scenario().obstacles[1].position, Eigen::Vector3d(4.0, 4.0, 1.0));
+  QCOMPARE(w.sceneView()->scenario().obstacles.size(), std::size_t(2));
+  // Other files are not taken.
+  QMimeData text;
+  text.setUrls({QUrl::fromLocalFile(kData + "/README.md")});
+  QDragEnterEvent enterText(QPoint(400, 300), Qt::CopyAction, &text, Qt::LeftButton,
+                            Qt::NoModifier);
+  enterText.ignore();
+  QApplication::sendEvent(&w, &enterText);
+  QVERIFY(!enterText.isAccepted());
+  w.document()->undoStack()->setClean();
+}
+
+int main(int argc, char** argv) {
+  QSurfaceFormat::setDefaultFormat(widgets::SceneView::defaultFormat());
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("CubePlanTest");
+  QApplication::setApplicationName("CubePlanTest");
+  Q_INIT_RESOURCE(cubeplan);
+  TestMainWindow t;
+  return QTest::qExec(&t, argc, argv);
+}
+
+#include "test_main_window.moc"

@@ -1,0 +1,313 @@
+#include "widgets/editor/mesh_import_dialog.hpp"
+
+#include <QComboBox>
+#include <QDialogButtonBox>
+#include <QDoubleSpinBox>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QFormLayout>
+#include <QHBoxLayout>
+#include <QLabel>
+#include <QLineEdit>
+#include <QPromise>
+#include <QPushButton>
+#include <QSignalBlocker>
+#include <QThreadPool>
+#include <QVBoxLayout>
+#include <exception>
+#include <memory>
+
+#include "planner/errors.hpp"
+#include "scene/mesh.hpp"
+#include "widgets/editor/mission_document.hpp"
+#include "widgets/editor/pose_fields.hpp"
+
+namespace cubeplan::widgets {
+
+namespace {
+
+struct Unit {
+  const char* label;
+  double scale;
+};
+const Unit kUnits[] = {{"m", 1.0}, {"mm", 1e-3}, {"cm", 1e-2}, {"km", 1e3}};
+constexpr int kOtherUnit = 4;
+
+const char* const kSuffixes[] = {"obj", "stl", "ply", "off", "gltf", "glb", "3ds"};
+
+}  // namespace
+
+MeshPreview previewMesh(const QString& path) {
+  MeshPreview p;
+  p.path = path;
+  try {
+    const scene::MeshImport m = scene::importMesh(path.toStdString(), 1.0);
+    p.ok = true;
+    p.vertices = static_cast<int>(m.mesh.vertices.size());
+    p.triangles = static_cast<int>(m.mesh.triangles.size());
+    p.min = m.bounds.min();
+    p.max = m.bounds.max();
+    for (const std::string& w : m.warnings) {
+      p.warnings << QString::fromStdString(w);
+    }
+  } catch (const scene::MeshError& e) {
+    p.error = QString::fromStdString(e.what());
+  } catch (const planner::InvalidInput& e) {
+    p.error = path + ": " + QString::fromStdString(e.what());
+  } catch (const std::exception& e) {
+    p.error = path + ": " + QString::fromStdString(e.what());
+  }
+  return p;
+}
+
+QString MeshImportDialog::fileFilter() {
+  QStringList patterns;
+  for (const char* s : kSuffixes) {
+    patterns << QStringLiteral("*.%1").arg(QLatin1String(s));
+  }
+  return tr("Meshes (%1);;All files (*)").arg(patterns.join(' '));
+}
+
+bool MeshImportDialog::isMeshFile(const QString& path) {
+  const QString suffix = QFileInfo(path).suffix().toLower();
+  for (const char* s : kSuffixes) {
+    if (suffix == QLatin1String(s)) {
+      return true;
+    }
+  }
+  return false;
+}
+
+MeshImportDialog::MeshImportDialog(QWidget* parent) : QDialog(parent) {
+  setObjectName("meshImportDialog");
+  setWindowTitle(tr("Import mesh obstacle"));
+  auto* column = new QVBoxLayout(this);
+  column->setSizeConstraint(QLayout::SetMinimumSize);  // grows when the error shows
+  auto* form = new QFormLayout();
+  column->addLayout(form);
+
+  auto* fileRow = new QHBoxLayout();
+  file_ = new QLineEdit(this);
+  file_->setObjectName("file");
+  file_->setPlaceholderText(tr("OBJ, STL, PLY, OFF, glTF/GLB or 3DS file"));
+  auto* browse = new QPushButton(tr("Browse…"), this);
+  browse->setObjectName("browse");
+  fileRow->addWidget(file_, 1);
+  fileRow->addWidget(browse);
+  form->addRow(tr("File"), fileRow);
+
+  auto* unitRow = new QHBoxLayout();
+  units_ = new QComboBox(this);
+  units_->setObjectName("units");
+  for (const Unit& u : kUnits) {
+    units_->addItem(QString::fromLatin1(u.label));
+  }
+  units_->addItem(tr("other scale"));
+  units_->setToolTip(tr("The unit of the file's coordinates"));
+  scale_ = makeSpinBox(1e-9, 1e9, 9, QString(), this);
+  scale_->setObjectName("scale");
+  scale_->setValue(1.0);
+  scale_->setToolTip(tr("Metres per file unit"));
+  unitRow->addWidget(units_);
+  unitRow->addWidget(new QLabel(tr("scale"), this));
+  unitRow->addWidget(scale_, 1);
+  unitRow->addWidget(new QLabel(tr("m per unit"), this));
+  form->addRow(tr("Units"), unitRow);
+
+  position_ = new Vector3Edit("position", -1e7, 1e7, 4, QString(), this);
+  position_->setSingleStep(0.01);
+  form->addRow(tr("Position (m)"), position_);
+  orientation_ = new OrientationEdit("orientation", this);
+  form->addRow(tr("Orientation"), orientation_);
+
+  previewLabel_ = new QLabel(tr("Choose a file."), this);
+  previewLabel_->setObjectName("preview");
+  previewLabel_->setWordWrap(true);
+  column->addWidget(previewLabel_);
+  error_ = new QLabel(this);
+  error_->setObjectName("error");
+  error_->setWordWrap(true);
+  error_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  error_->setStyleSheet(QStringLiteral("color: #b00020;"));
+  error_->hide();
+  column->addWidget(error_);
+
+  buttons_ = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel, this);
+  buttons_->setObjectName("buttons");
+  buttons_->button(QDialogButtonBox::Ok)->setText(tr("Add obstacle"));
+  buttons_->button(QDialogButtonBox::Ok)->setEnabled(false);
+  column->addWidget(buttons_);
+
+  connect(buttons_, &QDialogButtonBox::accepted, this, &MeshImportDialog::accept);
+  connect(buttons_, &QDialogButtonBox::rejected, this, &MeshImportDialog::reject);
+  connect(browse, &QPushButton::clicked, this, [this] {
+    const QString f =
+        QFileDialog::getOpenFileName(this, tr("Import mesh"), file_->text(), fileFilter());
+    if (!f.isEmpty()) {
+      setFile(f);
+    }
+  });
+  connect(file_, &QLineEdit::editingFinished, this, [this] {
+    if (!preview_ || preview_->path != file_->text()) {
+      startPreview();
+    }
+  });
+  connect(units_, &QComboBox::currentIndexChanged, this, [this](int i) {
+    if (i < kOtherUnit) {
+      const QSignalBlocker block(scale_);
+      scale_->setValue(kUnits[i].scale);
+    }
+    scale_->setEnabled(i == kOtherUnit);
+    showPreview();
+  });
+  scale_->setEnabled(false);
+  connect(scale_, &QDoubleSpinBox::valueChanged, this, [this] { showPreview(); });
+  connect(&watcher_, &QFutureWatcher<MeshPreview>::finished, this,
+          &MeshImportDialog::previewArrived);
+  resize(560, sizeHint().height());
+}
+
+void MeshImportDialog::setFile(const QString& path) {
+  file_->setText(path);
+  startPreview();
+}
+
+QString MeshImportDialog::file() const {
+  return file_->text();
+}
+
+double MeshImportDialog::scale() const {
+  return scale_->value();
+}
+
+void MeshImportDialog::setPosition(const Eigen::Vector3d& position) {
+  position_->setValue(position);
+}
+
+void MeshImportDialog::startPreview() {
+  preview_.reset();
+  buttons_->button(QDialogButtonBox::Ok)->setEnabled(false);
+  error_->hide();
+  pending_ = file_->text();
+  if (pending_.isEmpty()) {
+    previewLabel_->setText(tr("Choose a file."));
+    return;
+  }
+  previewLabel_->setText(tr("Reading %1…").arg(QFileInfo(pending_).fileName()));
+  // The import may take seconds for a large mesh: a worker thread reads it, the watcher
+  // brings the result back here (a result for a file no longer chosen is ignored).
+  auto promise = std::make_shared<QPromise<MeshPreview>>();
+  watcher_.setFuture(promise->future());
+  const QString path = pending_;
+  promise->start();
+  QThreadPool::globalInstance()->start([promise, path] {
+    promise->addResult(previewMesh(path));
+    promise->finish();
+  });
+}
+
+void MeshImportDialog::previewArrived() {
+  const QFuture<MeshPreview> f = watcher_.future();
+  if (f.resultCount() == 0) {
+    return;
+  }
+  MeshPreview p = f.result();
+  if (p.path != pending_) {
+    return;
+  }
+  preview_ = std::move(p);
+  showPreview();
+  emit previewReady();
+}
+
+void MeshImportDialog::showPreview() {
+  if (!preview_) {
+    return;
+  }
+  const MeshPreview& p = *preview_;
+  buttons_->button(QDialogButtonBox::Ok)->setEnabled(p.ok);
+  if (!p.ok) {
+    previewLabel_->setText(tr("Nothing can be added from this file."));
+    error_->setText(p.error + "\n" +
+                    tr("Choose another file, or repair or re-export this one (e.g. as binary "
+                       "STL or OBJ)."));
+    error_->show();
+    fitHeight();
+    return;
+  }
+  error_->hide();
+  const double s = scale_->value();
+  const Eigen::Vector3d e = (p.max - p.min) * s;
+  QString text = tr("%1 triangles, %2 vertices. Extents %3 × %4 × %5 m at %6 m per unit; "
+                    "bounds (%7, %8, %9) to (%10, %11, %12) m about the mesh origin.")
+                     .arg(p.triangles)
+                     .arg(p.vertices)
+                     .arg(e.x(), 0, 'g', 4)
+                     .arg(e.y(), 0, 'g', 4)
+                     .arg(e.z(), 0, 'g', 4)
+                     .arg(s, 0, 'g', 6)
+                     .arg(p.min.x() * s, 0, 'g', 4)
+                     .arg(p.min.y() * s, 0, 'g', 4)
+                     .arg(p.min.z() * s, 0, 'g', 4)
+                     .arg(p.max.x() * s, 0, 'g', 4)
+                     .arg(p.max.y() * s, 0, 'g', 4)
+                     .arg(p.max.z() * s, 0, 'g', 4);
+  for (const QString& w : p.warnings) {
+    text += "\n" + tr("Note: %1").arg(w);
+  }
+  previewLabel_->setText(text);
+  fitHeight();
+}
+
+void MeshImportDialog::fitHeight() {
+  // Word-wrapped labels need the height for the dialog's width, which the minimum size
+  // of the layout does not include.
+  layout()->activate();
+  const int h = layout()->hasHeightForWidth() ? layout()->totalHeightForWidth(width())
+                                              : layout()->totalSizeHint().height();
+  if (height() < h) {
+    resize(width(), h);
+  }
+}
+
+std::optional<scene::ObstacleSpec> MeshImportDialog::obstacle() const {
+  if (!preview_ || !preview_->ok) {
+    return std::nullopt;
+  }
+  scene::ObstacleSpec o;
+  o.shape = scene::ObstacleSpec::Shape::Mesh;
+  const QFileInfo info(preview_->path);
+  o.name = info.completeBaseName().toStdString();
+  o.mesh = info.absoluteFilePath().toStdString();
+  o.meshResolved = o.mesh;
+  o.scale = scale_->value();
+  o.position = position_->value();
+  o.orientation = Eigen::Quaterniond(orientation_->attitude());
+  return o;
+}
+
+void MeshImportDialog::accept() {
+  if (!obstacle()) {
+    return;  // no successful preview: nothing to add
+  }
+  QDialog::accept();
+}
+
+int MeshImportDialog::importInto(MissionDocument* document, QWidget* parent, const QString& file) {
+  QString path = file;
+  if (path.isEmpty()) {
+    path = QFileDialog::getOpenFileName(parent, tr("Import mesh"), QString(), fileFilter());
+    if (path.isEmpty()) {
+      return -1;
+    }
+  }
+  MeshImportDialog dialog(parent);
+  dialog.setFile(path);
+  if (dialog.exec() != QDialog::Accepted) {
+    return -1;
+  }
+  const std::optional<scene::ObstacleSpec> o = dialog.obstacle();
+  return o ? document->addObstacle(*o) : -1;
+}
+
+}  // namespace cubeplan::widgets

@@ -1,0 +1,101 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <QDialog>
+#include <QFutureWatcher>
+#include <QString>
+#include <QStringList>
+#include <optional>
+
+#include "scene/scenario.hpp"
+
+class QComboBox;
+class QDialogButtonBox;
+class QDoubleSpinBox;
+class QLabel;
+class QLineEdit;
+
+namespace cubeplan::widgets {
+
+class MissionDocument;
+class OrientationEdit;
+class Vector3Edit;
+
+/// What importing a mesh file found (scene::importMesh at scale 1): the triangle count
+/// and bounds in file units, the importer's notes, or its error message.
+struct MeshPreview {
+  QString path;
+  bool ok = false;
+  QString error;  ///< scene::MeshError's message when !ok
+  int vertices = 0;
+  int triangles = 0;
+  Eigen::Vector3d min = Eigen::Vector3d::Zero();  ///< bounds in file units
+  Eigen::Vector3d max = Eigen::Vector3d::Zero();
+  QStringList warnings;
+};
+
+/// Reads `path` with scene::importMesh (may take a while for a large mesh: the dialog
+/// runs it on a worker thread).
+MeshPreview previewMesh(const QString& path);
+
+/// Adds a mesh obstacle: the file, its units (m, mm, km or a scale in metres per unit),
+/// its position and orientation. The file is imported on a worker thread for a preview
+/// (triangle and vertex count, extents in metres at the chosen scale, notes such as an
+/// open surface); a file the importer rejects shows scene::MeshError's message, and OK
+/// stays disabled, so nothing can be added from it.
+///
+/// Object names: "file", "browse", "units", "scale", "position{X,Y,Z}", "orientation…",
+/// "preview", "error", "buttons".
+class MeshImportDialog : public QDialog {
+  Q_OBJECT
+
+ public:
+  explicit MeshImportDialog(QWidget* parent = nullptr);
+
+  /// Sets the file and starts its preview.
+  void setFile(const QString& path);
+  QString file() const;
+  /// Metres per file unit.
+  double scale() const;
+  void setPosition(const Eigen::Vector3d& position);
+  /// The preview of the current file, once it has arrived.
+  const std::optional<MeshPreview>& preview() const { return preview_; }
+  /// The obstacle to add; std::nullopt until a preview succeeded.
+  std::optional<scene::ObstacleSpec> obstacle() const;
+
+  /// Accepts only with a successful preview.
+  void accept() override;
+
+  /// Runs the dialog (starting with `file` when given, else asking for one) and adds the
+  /// obstacle to `document`. Returns the new obstacle's index, or −1 when cancelled.
+  static int importInto(MissionDocument* document, QWidget* parent, const QString& file = {});
+
+  /// File dialog filter for the formats the importer reads.
+  static QString fileFilter();
+  /// True when the file's suffix is one of those formats.
+  static bool isMeshFile(const QString& path);
+
+ signals:
+  /// The preview of the current file arrived (check preview()).
+  void previewReady();
+
+ private:
+  void startPreview();
+  void previewArrived();
+  void showPreview();
+  void fitHeight();
+
+  QLineEdit* file_ = nullptr;
+  QComboBox* units_ = nullptr;
+  QDoubleSpinBox* scale_ = nullptr;
+  Vector3Edit* position_ = nullptr;
+  OrientationEdit* orientation_ = nullptr;
+  QLabel* previewLabel_ = nullptr;
+  QLabel* error_ = nullptr;
+  QDialogButtonBox* buttons_ = nullptr;
+  QFutureWatcher<MeshPreview> watcher_;
+  std::optional<MeshPreview> preview_;
+  QString pending_;  // file whose preview is running
+};
+
+}  // namespace cubeplan::widgets
