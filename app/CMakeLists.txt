@@ -1,6 +1,13 @@
-add_executable(cubeplan-cli cli_main.cpp plan_command.cpp)
-target_link_libraries(cubeplan-cli PRIVATE cubeplan::planner cubeplan::scene cubeplan_widgets_plots
-                      cubeplan_warnings)
+# What `plan` writes (plan.json, CSV, CCSDS, plots) and the other commands, shared by
+# cubeplan-cli and the desktop application (--headless, File > Export > Plan Folder).
+add_library(cubeplan_app_commands STATIC plan_command.cpp)
+target_include_directories(cubeplan_app_commands PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(cubeplan_app_commands PUBLIC cubeplan::planner cubeplan::scene
+                      cubeplan_widgets_plots PRIVATE cubeplan_warnings)
+target_compile_definitions(cubeplan_app_commands PRIVATE CUBEPLAN_VERSION="${PROJECT_VERSION}")
+
+add_executable(cubeplan-cli cli_main.cpp)
+target_link_libraries(cubeplan-cli PRIVATE cubeplan_app_commands cubeplan_warnings)
 target_compile_definitions(cubeplan-cli PRIVATE CUBEPLAN_VERSION="${PROJECT_VERSION}")
 
 # The desktop application: app/gui (main window, settings) over the widgets rooms.
@@ -11,15 +18,15 @@ if(CUBEPLAN_GUI_SOURCES)
   add_library(cubeplan_gui STATIC ${CUBEPLAN_GUI_SOURCES})
   set_target_properties(cubeplan_gui PROPERTIES AUTOMOC ON AUTORCC ON)
   target_include_directories(cubeplan_gui PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(cubeplan_gui PUBLIC cubeplan::scene cubeplan::planner Qt6::Widgets
-                        PRIVATE cubeplan_warnings)
+  target_link_libraries(cubeplan_gui PUBLIC cubeplan_app_commands cubeplan::scene
+                        cubeplan::planner Qt6::Widgets PRIVATE cubeplan_warnings)
   foreach(room plots view editor planning)
     if(TARGET cubeplan_widgets_${room})
       target_link_libraries(cubeplan_gui PUBLIC cubeplan_widgets_${room})
     endif()
   endforeach()
   # --headless runs the command line's plan code path (cubeplan::app::runPlan).
-  add_executable(cubeplan gui/main.cpp plan_command.cpp)
+  add_executable(cubeplan gui/main.cpp)
   target_link_libraries(cubeplan PRIVATE cubeplan_gui cubeplan_warnings)
   target_compile_definitions(cubeplan_gui PUBLIC CUBEPLAN_VERSION="${PROJECT_VERSION}")
 endif()

@@ -62,12 +62,6 @@ nlohmann::ordered_json vec(const Eigen::Vector3d& v) {
   return {v.x(), v.y(), v.z()};
 }
 
-// A file computed in memory, written (atomically) once everything has been computed.
-struct OutputFile {
-  std::string name;
-  std::string contents;
-};
-
 std::string toStdString(const QByteArray& bytes) {
   return std::string(bytes.constData(), static_cast<std::size_t>(bytes.size()));
 }
@@ -229,6 +223,115 @@ int runValidate(const std::string& path) {
   return kExitOk;
 }
 
+std::vector<OutputFile> planFiles(const scene::Scenario& s, const planner::Plan& plan,
+                                  const planner::ThrusterLayout& layout, const PlanOptions& o) {
+  if (!plan.timeline) {
+    throw planner::InvalidInput("plan", "there is no planned motion to export");
+  }
+  if (o.minOnTime && !(*o.minOnTime > 0.0 && std::isfinite(*o.minOnTime))) {
+    throw planner::InvalidInput("--min-on-time", "must be a positive number of seconds");
+  }
+  nlohmann::ordered_json j;
+  j["cubeplan_plan"] = 1;
+  j["status"] = planner::toString(plan.status);
+  j["method"] = planner::toString(plan.method);
+  j["scenario"] = scene::toJsonValue(s, o.outDir);
+  const planner::Metrics& m = plan.metrics;
+  j["metrics"] = {
+      {"delta_v", m.deltaV},
+      {"angular_momentum_change", m.angularMomentumChange},
+      {"fuel", m.fuel},
+      {"duration", m.duration},
+      {"min_clearance", std::isfinite(plan.minClearance) ? nlohmann::ordered_json(plan.minClearance)
+                                                         : nlohmann::ordered_json(nullptr)},
+      {"peak_thrust", m.peakThrust},
+      {"peak_torque", m.peakTorque},
+      {"peak_rate", m.peakRate},
+      {"peak_speed", m.peakSpeed},
+      {"cost", plan.cost},
+      {"within_bounds", m.withinBounds()}};
+  const planner::TrajectoryPoint first = plan.trajectory.points.front();
+  const Eigen::Quaterniond q0 = planner::so3::toQuaternion(first.state.R);  // qw ≥ 0
+  j["initial_state"] = {{"position", vec(first.state.x)},
+                        {"velocity", vec(first.state.v)},
+                        {"orientation", {q0.w(), q0.x(), q0.y(), q0.z()}},
+                        {"angular_velocity", vec(first.state.w)}};
+  nlohmann::ordered_json wps = nlohmann::ordered_json::array();
+  for (int i = 0; i < plan.waypoints.cols(); ++i) {
+    nlohmann::ordered_json w = {{"position", vec(plan.waypoints.col(i))}};
+    if (static_cast<std::size_t>(i) < plan.waypointAttitudes.size()) {  // not burn-coast
+      const Eigen::Quaterniond q = planner::so3::toQuaternion(plan.waypointAttitudes[i]);
+      w["orientation"] = {q.w(), q.x(), q.y(), q.z()};
+    }
+    wps.push_back(w);
+  }
+  j["waypoints"] = wps;
+  nlohmann::ordered_json iters = nlohmann::ordered_json::array();
+  for (const planner::CrossEntropyStatistics& st : plan.iterations) {
+    iters.push_back({{"iteration", st.iteration + 1},
+                     {"best_cost", st.bestCost},
+                     {"elite_threshold", st.eliteThreshold},
+                     {"feasible_fraction", st.feasibleFraction},
+                     {"components", st.components},
+                     {"kl_divergence", st.klDivergence},
+                     {"elapsed_seconds", st.elapsedSeconds}});
+  }
+  j["iterations"] = iters;
+  const std::string planJson = j.dump(2) + "\n";
+  const std::string traj = planner::trajectoryCsv(*plan.timeline, o.rate);
+  const std::string cmds =
+      o.minOnTime ? planner::commandsCsv(*plan.timeline, o.rate, planner::PwmOptions{*o.minOnTime})
+                  : planner::commandsCsv(*plan.timeline, o.rate);
+  // The CCSDS files carry the rows of trajectory.csv (planner::exportTimes; `check`
+  // compares them).
+  const std::vector<double> times = planner::exportTimes(plan.timeline->duration(), o.rate);
+  std::vector<planner::State> states;
+  for (const double t : times) {
+    states.push_back(plan.timeline->at(t).state);
+  }
+  const planner::CcsdsMetadata meta = ccsdsMetadata(s, o.epoch);
+  const std::string oem = planner::oemText(times, states, meta);
+  const std::string aem = planner::aemText(times, states, meta);
+
+  std::vector<OutputFile> files{{"plan.json", planJson},
+                                {"trajectory.csv", traj},
+                                {"commands.csv", cmds},
+                                {"trajectory.oem", oem},
+                                {"attitude.aem", aem}};
+  if (o.plots) {
+    for (OutputFile& f : renderPlanPlots(plan, layout, s)) {
+      files.push_back(std::move(f));
+    }
+  }
+
+  return files;
+}
+
+std::string writePlanFiles(const std::string& outDir, const std::vector<OutputFile>& files,
+                           bool plots) {
+  const std::filesystem::path dir(outDir);
+  createOutputDirectory(dir);
+  std::string written;
+  for (const OutputFile& f : files) {
+    scene::writeFileAtomically((dir / f.name).string(), f.contents);
+    written += (written.empty() ? "" : ",") + f.name;
+  }
+  if (plots) {
+    // A plot this plan does not have (torque.png after a layout without torque) must not
+    // survive from an earlier plan into the same directory.
+    for (widgets::PlotKind kind : widgets::allPlotKinds()) {
+      const std::string name = widgets::plotFileName(kind).toStdString();
+      if (std::none_of(files.begin(), files.end(),
+                       [&name](const OutputFile& f) { return f.name == name; })) {
+        std::error_code ignored;
+        std::filesystem::remove(dir / name, ignored);
+      }
+    }
+  }
+
+  return written;
+}
+
 int runPlan(const PlanOptions& o) {
   if (o.minOnTime && !(*o.minOnTime > 0.0 && std::isfinite(*o.minOnTime))) {
     throw planner::InvalidInput("--min-on-time", "must be a positive number of seconds");
@@ -298,98 +401,9 @@ int runPlan(const PlanOptions& o) {
   }
 
   // Everything is computed in memory first; files are written atomically afterwards.
-  nlohmann::ordered_json j;
-  j["cubeplan_plan"] = 1;
-  j["status"] = planner::toString(plan.status);
-  j["method"] = planner::toString(plan.method);
-  j["scenario"] = scene::toJsonValue(s, o.outDir);
+  const std::vector<OutputFile> files = planFiles(s, plan, sp.problem.layout, o);
+  const std::string written = writePlanFiles(o.outDir, files, o.plots);
   const planner::Metrics& m = plan.metrics;
-  j["metrics"] = {
-      {"delta_v", m.deltaV},
-      {"angular_momentum_change", m.angularMomentumChange},
-      {"fuel", m.fuel},
-      {"duration", m.duration},
-      {"min_clearance", std::isfinite(plan.minClearance) ? nlohmann::ordered_json(plan.minClearance)
-                                                         : nlohmann::ordered_json(nullptr)},
-      {"peak_thrust", m.peakThrust},
-      {"peak_torque", m.peakTorque},
-      {"peak_rate", m.peakRate},
-      {"peak_speed", m.peakSpeed},
-      {"cost", plan.cost},
-      {"within_bounds", m.withinBounds()}};
-  const planner::TrajectoryPoint first = plan.trajectory.points.front();
-  const Eigen::Quaterniond q0 = planner::so3::toQuaternion(first.state.R);  // qw ≥ 0
-  j["initial_state"] = {{"position", vec(first.state.x)},
-                        {"velocity", vec(first.state.v)},
-                        {"orientation", {q0.w(), q0.x(), q0.y(), q0.z()}},
-                        {"angular_velocity", vec(first.state.w)}};
-  nlohmann::ordered_json wps = nlohmann::ordered_json::array();
-  for (int i = 0; i < plan.waypoints.cols(); ++i) {
-    nlohmann::ordered_json w = {{"position", vec(plan.waypoints.col(i))}};
-    if (static_cast<std::size_t>(i) < plan.waypointAttitudes.size()) {  // not burn-coast
-      const Eigen::Quaterniond q = planner::so3::toQuaternion(plan.waypointAttitudes[i]);
-      w["orientation"] = {q.w(), q.x(), q.y(), q.z()};
-    }
-    wps.push_back(w);
-  }
-  j["waypoints"] = wps;
-  nlohmann::ordered_json iters = nlohmann::ordered_json::array();
-  for (const planner::CrossEntropyStatistics& st : plan.iterations) {
-    iters.push_back({{"iteration", st.iteration + 1},
-                     {"best_cost", st.bestCost},
-                     {"elite_threshold", st.eliteThreshold},
-                     {"feasible_fraction", st.feasibleFraction},
-                     {"components", st.components},
-                     {"kl_divergence", st.klDivergence},
-                     {"elapsed_seconds", st.elapsedSeconds}});
-  }
-  j["iterations"] = iters;
-  const std::string planJson = j.dump(2) + "\n";
-  const std::string traj = planner::trajectoryCsv(*plan.timeline, o.rate);
-  const std::string cmds =
-      o.minOnTime ? planner::commandsCsv(*plan.timeline, o.rate, planner::PwmOptions{*o.minOnTime})
-                  : planner::commandsCsv(*plan.timeline, o.rate);
-  // The CCSDS files carry the rows of trajectory.csv (planner::exportTimes; `check`
-  // compares them).
-  const std::vector<double> times = planner::exportTimes(plan.timeline->duration(), o.rate);
-  std::vector<planner::State> states;
-  for (const double t : times) {
-    states.push_back(plan.timeline->at(t).state);
-  }
-  const planner::CcsdsMetadata meta = ccsdsMetadata(s, o.epoch);
-  const std::string oem = planner::oemText(times, states, meta);
-  const std::string aem = planner::aemText(times, states, meta);
-
-  std::vector<OutputFile> files{{"plan.json", planJson},
-                                {"trajectory.csv", traj},
-                                {"commands.csv", cmds},
-                                {"trajectory.oem", oem},
-                                {"attitude.aem", aem}};
-  if (o.plots) {
-    for (OutputFile& f : renderPlanPlots(plan, sp.problem.layout, s)) {
-      files.push_back(std::move(f));
-    }
-  }
-
-  const std::filesystem::path dir(o.outDir);
-  createOutputDirectory(dir);
-  std::string written;
-  for (const OutputFile& f : files) {
-    scene::writeFileAtomically((dir / f.name).string(), f.contents);
-    written += (written.empty() ? "" : ",") + f.name;
-  }
-  if (o.plots) {
-    // A plot this plan does not have (torque.png after a layout without torque) must not
-    // survive from an earlier plan into the same directory.
-    for (widgets::PlotKind kind : widgets::allPlotKinds()) {
-      const std::string name = widgets::plotFileName(kind).toStdString();
-      if (std::none_of(files.begin(), files.end(),
-                       [&name](const OutputFile& f) { return f.name == name; })) {
-        std::error_code ignored;
-        std::filesystem::remove(dir / name, ignored);
-      }
-    }
-  }
 
   std::printf("\n%s after %zu iterations: cost %.6g\n", planner::toString(plan.status),
               plan.iterations.size(), plan.cost);

@@ -6,6 +6,8 @@
 #include <vector>
 
 #include "planner/ccsds.hpp"
+#include "planner/planning.hpp"
+#include "scene/scenario.hpp"
 
 namespace cubeplan::app {
 
@@ -31,6 +33,26 @@ struct PlanOptions {
 };
 
 int runPlan(const PlanOptions& options);
+
+/// A file of a plan directory, computed in memory.
+struct OutputFile {
+  std::string name;
+  std::string contents;
+};
+/// Every file `cubeplan-cli plan` writes for `plan` of scenario `s`: plan.json,
+/// trajectory.csv, commands.csv (with PWM columns when options.minOnTime is set),
+/// trajectory.oem, attitude.aem and, when options.plots, the PNG plots (these need a
+/// QApplication: one is made for the call when none exists). options.outDir is where
+/// plan.json's relative mesh paths point from. Throws planner::InvalidInput for bad
+/// options or a plan without motion.
+std::vector<OutputFile> planFiles(const scene::Scenario& s, const planner::Plan& plan,
+                                  const planner::ThrusterLayout& layout,
+                                  const PlanOptions& options);
+/// Writes `files` atomically into `outDir` (created when missing; scene::FileWriteError
+/// naming it otherwise); with `plots`, removes plot files of an earlier plan that this one
+/// does not have. Returns the names written, comma-separated.
+std::string writePlanFiles(const std::string& outDir, const std::vector<OutputFile>& files,
+                           bool plots);
 int runValidate(const std::string& scenario);
 int runList();
 /// Re-executes DIR/commands.csv (zero-order hold) from the first row of

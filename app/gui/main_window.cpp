@@ -34,6 +34,7 @@
 #include <exception>
 
 #include "app/gui/autosave.hpp"
+#include "app/plan_command.hpp"
 #include "planner/errors.hpp"
 #include "planner/export.hpp"
 #include "scene/atomic_file.hpp"
@@ -125,6 +126,10 @@ void MainWindow::createActions() {
                        tr("Save the scenario to another file"));
   importMeshAction_ = make(tr("&Import Mesh…"), "actionImportMesh", QKeySequence(tr("Ctrl+I")),
                            tr("Add an obstacle from a mesh file"), QStyle::SP_DirOpenIcon);
+  exportPlanFolderAction_ =
+      make(tr("&Plan Folder (as cubeplan-cli plan)…"), "actionExportPlanFolder", {},
+           tr("Write plan.json, trajectory.csv, commands.csv, the CCSDS OEM/AEM files and the "
+              "PNG plots into a folder, exactly as cubeplan-cli plan does"));
   exportCommandsAction_ =
       make(tr("&Commands (commands.csv)…"), "actionExportCommands", {},
            tr("Write the plan's body force, torque and actuator commands at 10 Hz"));
@@ -174,6 +179,7 @@ void MainWindow::createActions() {
   connect(saveAction_, &QAction::triggered, this, &MainWindow::save);
   connect(saveAsAction_, &QAction::triggered, this, &MainWindow::saveAs);
   connect(importMeshAction_, &QAction::triggered, this, [this] { importMesh(); });
+  connect(exportPlanFolderAction_, &QAction::triggered, this, &MainWindow::exportPlanFolderDialog);
   connect(exportCommandsAction_, &QAction::triggered, this, &MainWindow::exportCommandsDialog);
   connect(exportTrajectoryAction_, &QAction::triggered, this, &MainWindow::exportTrajectoryDialog);
   connect(exportViewAction_, &QAction::triggered, this, &MainWindow::exportViewDialog);
@@ -295,6 +301,7 @@ void MainWindow::createMenus() {
   file->addAction(importMeshAction_);
   QMenu* exportMenu = file->addMenu(tr("&Export"));
   exportMenu->setObjectName("menuExport");
+  exportMenu->addAction(exportPlanFolderAction_);
   exportMenu->addAction(exportCommandsAction_);
   exportMenu->addAction(exportTrajectoryAction_);
   exportMenu->addSeparator();
@@ -540,6 +547,7 @@ void MainWindow::updateActions() {
   planAction_->setEnabled(!running);
   stopAction_->setEnabled(running);
   deleteAction_->setEnabled(doc_->selection().kind == widgets::ObjectRef::Obstacle);
+  exportPlanFolderAction_->setEnabled(hasExportablePlan());
   exportCommandsAction_->setEnabled(hasExportablePlan());
   exportTrajectoryAction_->setEnabled(hasExportablePlan());
 }
@@ -703,6 +711,28 @@ void MainWindow::importMesh(const QString& file) {
 
 // ---- export ---------------------------------------------------------------------------------
 
+bool MainWindow::exportPlanFolder(const QString& directory) {
+  if (!hasExportablePlan()) {
+    showError(tr("Nothing to export"), tr("Plan the scenario first (Plan ▸ Plan, F5)."));
+    return false;
+  }
+  QString written;
+  try {
+    app::PlanOptions options;
+    options.outDir = directory.toStdString();
+    options.rate = kExportRate;
+    const std::vector<app::OutputFile> files =
+        app::planFiles(result_->scenario, result_->plan, result_->layout, options);
+    written = QString::fromStdString(app::writePlanFiles(options.outDir, files, options.plots));
+  } catch (const std::exception& e) {
+    showError(tr("Could not export the plan"), QString::fromStdString(e.what()));
+    return false;
+  }
+  lastDirectory_ = QDir(directory).absolutePath();
+  statusBar()->showMessage(tr("Wrote %1 into %2").arg(written, directory), 8000);
+  return true;
+}
+
 bool MainWindow::exportCommands(const QString& path) {
   if (!hasExportablePlan()) {
     showError(tr("Nothing to export"), tr("Plan the scenario first (Plan ▸ Plan, F5)."));
@@ -794,6 +824,14 @@ bool MainWindow::exportWindowImage(const QString& path) {
   lastDirectory_ = QFileInfo(path).absolutePath();
   statusBar()->showMessage(tr("Wrote %1").arg(path), 5000);
   return true;
+}
+
+void MainWindow::exportPlanFolderDialog() {
+  const QString dir = QFileDialog::getExistingDirectory(this, tr("Export the plan into a folder"),
+                                                        exportDirectory());
+  if (!dir.isEmpty()) {
+    exportPlanFolder(dir);
+  }
 }
 
 void MainWindow::exportCommandsDialog() {

@@ -74,6 +74,9 @@ class MainWindow : public QMainWindow {
   bool openExample(const QString& name);
   bool saveTo(const QString& path);
   /// commands.csv / trajectory.csv of the last plan at 10 Hz, as cubeplan-cli writes them.
+  /// Every file `cubeplan-cli plan` writes (plan.json, trajectory.csv, commands.csv,
+  /// trajectory.oem, attitude.aem, the PNG plots), written atomically into `directory`.
+  bool exportPlanFolder(const QString& directory);
   bool exportCommands(const QString& path);
   bool exportTrajectory(const QString& path);
   /// The 3-D view rendered off screen (size: the view's size in device pixels when empty).
@@ -109,6 +112,7 @@ class MainWindow : public QMainWindow {
   bool save();
   bool saveAs();
   void importMesh(const QString& file = {});
+  void exportPlanFolderDialog();
   void exportCommandsDialog();
   void exportTrajectoryDialog();
   void exportViewDialog();
@@ -149,6 +153,7 @@ class MainWindow : public QMainWindow {
   QAction* saveAction_ = nullptr;
   QAction* saveAsAction_ = nullptr;
   QAction* importMeshAction_ = nullptr;
+  QAction* exportPlanFolderAction_ = nullptr;
   QAction* exportCommandsAction_ = nullptr;
   QAction* exportTrajectoryAction_ = nullptr;
   QAction* exportViewAction_ = nullptr;

@@ -317,6 +317,17 @@ void TestMainWindow::planThroughTheGui() {
   QVERIFY(readAll(dir.filePath("trajectory.csv")).startsWith("t,x,y,z,vx,vy,vz,qw,qx,qy,qz"));
   QVERIFY(w.exportViewImage(dir.filePath("view.png"), QSize(640, 400)));
   QCOMPARE(QImage(dir.filePath("view.png")).size(), QSize(640, 400));
+  // The whole plan folder, as cubeplan-cli plan writes it: the same commands, the CCSDS
+  // files and the plots.
+  const QString folder = dir.filePath("plan");
+  QVERIFY(action(&w, "actionExportPlanFolder")->isEnabled());
+  QVERIFY(w.exportPlanFolder(folder));
+  QCOMPARE(readAll(folder + "/commands.csv"), readAll(commands));
+  QVERIFY(readAll(folder + "/trajectory.oem").contains("CCSDS_OEM_VERS"));
+  QVERIFY(readAll(folder + "/attitude.aem").contains("CCSDS_AEM_VERS"));
+  QVERIFY(readAll(folder + "/plan.json").contains("\"metrics\""));
+  QVERIFY(!QImage(folder + "/path.png").isNull());
+  QVERIFY(!QImage(folder + "/thrust.png").isNull());
 
   // Editing after planning keeps the plan shown until the next run.
   QVERIFY(w.document()->setClearance(0.03));
