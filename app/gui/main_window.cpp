@@ -826,6 +826,13 @@ bool MainWindow::exportWindowImage(const QString& path) {
   return true;
 }
 
+QString MainWindow::askSavePath(const QString& title, const QString& fileName,
+                                const QString& filter, const char* suffix) {
+  return withSuffix(
+      QFileDialog::getSaveFileName(this, title, QDir(exportDirectory()).filePath(fileName), filter),
+      suffix);
+}
+
 void MainWindow::exportPlanFolderDialog() {
   const QString dir = QFileDialog::getExistingDirectory(this, tr("Export the plan into a folder"),
                                                         exportDirectory());
@@ -836,10 +843,7 @@ void MainWindow::exportPlanFolderDialog() {
 
 void MainWindow::exportCommandsDialog() {
   const QString path =
-      withSuffix(QFileDialog::getSaveFileName(this, tr("Export commands"),
-                                              QDir(exportDirectory()).filePath("commands.csv"),
-                                              tr("CSV files (*.csv)")),
-                 "csv");
+      askSavePath(tr("Export commands"), "commands.csv", tr("CSV files (*.csv)"), "csv");
   if (!path.isEmpty()) {
     exportCommands(path);
   }
@@ -847,10 +851,7 @@ void MainWindow::exportCommandsDialog() {
 
 void MainWindow::exportTrajectoryDialog() {
   const QString path =
-      withSuffix(QFileDialog::getSaveFileName(this, tr("Export trajectory"),
-                                              QDir(exportDirectory()).filePath("trajectory.csv"),
-                                              tr("CSV files (*.csv)")),
-                 "csv");
+      askSavePath(tr("Export trajectory"), "trajectory.csv", tr("CSV files (*.csv)"), "csv");
   if (!path.isEmpty()) {
     exportTrajectory(path);
   }
@@ -858,10 +859,7 @@ void MainWindow::exportTrajectoryDialog() {
 
 void MainWindow::exportViewDialog() {
   const QString path =
-      withSuffix(QFileDialog::getSaveFileName(this, tr("Save view image"),
-                                              QDir(exportDirectory()).filePath("view.png"),
-                                              tr("PNG images (*.png)")),
-                 "png");
+      askSavePath(tr("Save view image"), "view.png", tr("PNG images (*.png)"), "png");
   if (!path.isEmpty()) {
     exportViewImage(path);
   }
@@ -869,10 +867,7 @@ void MainWindow::exportViewDialog() {
 
 void MainWindow::exportWindowDialog() {
   const QString path =
-      withSuffix(QFileDialog::getSaveFileName(this, tr("Save window image"),
-                                              QDir(exportDirectory()).filePath("cubeplan.png"),
-                                              tr("PNG images (*.png)")),
-                 "png");
+      askSavePath(tr("Save window image"), "cubeplan.png", tr("PNG images (*.png)"), "png");
   if (!path.isEmpty()) {
     exportWindowImage(path);
   }

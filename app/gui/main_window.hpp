@@ -128,6 +128,9 @@ class MainWindow : public QMainWindow {
   void forgetPlan();
   void showError(const QString& title, const QString& text);
   QString exportDirectory() const;
+  /// A save-file dialog in the export directory, `suffix` added when the name has none.
+  QString askSavePath(const QString& title, const QString& fileName, const QString& filter,
+                      const char* suffix);
   bool hasExportablePlan() const;
   QDockWidget* addDock(const QString& title, const QString& name, QWidget* widget,
                        Qt::DockWidgetArea area, bool scroll);
