@@ -10,6 +10,7 @@
 #include <QDropEvent>
 #include <QFileDialog>
 #include <QFileInfo>
+#include <QInputDialog>
 #include <QKeySequence>
 #include <QLocale>
 #include <QMenu>
@@ -18,6 +19,7 @@
 #include <QMimeData>
 #include <QPainter>
 #include <QPushButton>
+#include <QRegularExpression>
 #include <QScrollArea>
 #include <QSettings>
 #include <QSplitter>
@@ -49,6 +51,7 @@
 #include "widgets/planning/planner_runner.hpp"
 #include "widgets/planning/playback_bar.hpp"
 #include "widgets/planning/results_panel.hpp"
+#include "widgets/plots/chart_render.hpp"
 #include "widgets/view/scene_view.hpp"
 
 namespace cubeplan::app {
@@ -130,6 +133,8 @@ void MainWindow::createActions() {
       make(tr("&Plan Folder (as cubeplan-cli plan)…"), "actionExportPlanFolder", {},
            tr("Write plan.json, trajectory.csv, commands.csv, the CCSDS OEM/AEM files and the "
               "PNG plots into a folder, exactly as cubeplan-cli plan does"));
+  exportPlotsAction_ = make(tr("P&lots as SVG or PNG…"), "actionExportPlots", {},
+                            tr("Save the result plots and the convergence chart, one file each"));
   exportCommandsAction_ =
       make(tr("&Commands (commands.csv)…"), "actionExportCommands", {},
            tr("Write the plan's body force, torque and actuator commands at 10 Hz"));
@@ -180,6 +185,7 @@ void MainWindow::createActions() {
   connect(saveAsAction_, &QAction::triggered, this, &MainWindow::saveAs);
   connect(importMeshAction_, &QAction::triggered, this, [this] { importMesh(); });
   connect(exportPlanFolderAction_, &QAction::triggered, this, &MainWindow::exportPlanFolderDialog);
+  connect(exportPlotsAction_, &QAction::triggered, this, &MainWindow::exportPlotsDialog);
   connect(exportCommandsAction_, &QAction::triggered, this, &MainWindow::exportCommandsDialog);
   connect(exportTrajectoryAction_, &QAction::triggered, this, &MainWindow::exportTrajectoryDialog);
   connect(exportViewAction_, &QAction::triggered, this, &MainWindow::exportViewDialog);
@@ -302,6 +308,7 @@ void MainWindow::createMenus() {
   QMenu* exportMenu = file->addMenu(tr("&Export"));
   exportMenu->setObjectName("menuExport");
   exportMenu->addAction(exportPlanFolderAction_);
+  exportMenu->addAction(exportPlotsAction_);
   exportMenu->addAction(exportCommandsAction_);
   exportMenu->addAction(exportTrajectoryAction_);
   exportMenu->addSeparator();
@@ -548,6 +555,7 @@ void MainWindow::updateActions() {
   stopAction_->setEnabled(running);
   deleteAction_->setEnabled(doc_->selection().kind == widgets::ObjectRef::Obstacle);
   exportPlanFolderAction_->setEnabled(hasExportablePlan());
+  exportPlotsAction_->setEnabled(hasExportablePlan());
   exportCommandsAction_->setEnabled(hasExportablePlan());
   exportTrajectoryAction_->setEnabled(hasExportablePlan());
 }
@@ -733,6 +741,34 @@ bool MainWindow::exportPlanFolder(const QString& directory) {
   return true;
 }
 
+bool MainWindow::exportPlots(const QString& directory, const QString& format) {
+  if (!hasExportablePlan()) {
+    showError(tr("Nothing to export"), tr("Plan the scenario first (Plan ▸ Plan, F5)."));
+    return false;
+  }
+  std::vector<QChart*> charts = results_->charts();
+  charts.push_back(convergence_->chart());
+  QStringList written;
+  try {
+    QDir().mkpath(directory);
+    for (QChart* chart : charts) {
+      // File name from the chart's title: "Thrust per thruster — x" → thrust_per_thruster.
+      QString name = chart->title().section(QChar(0x2014), 0, 0).trimmed().toLower();
+      name.replace(QRegularExpression("[^a-z0-9]+"), "_");
+      name = name.isEmpty() ? QString("plot_%1").arg(written.size() + 1) : name;
+      const QString path = QDir(directory).filePath(name + "." + format);
+      widgets::renderChart(chart, path, QSize(1200, 700));
+      written << QFileInfo(path).fileName();
+    }
+  } catch (const std::exception& e) {
+    showError(tr("Could not export the plots"), QString::fromStdString(e.what()));
+    return false;
+  }
+  lastDirectory_ = QDir(directory).absolutePath();
+  statusBar()->showMessage(tr("Wrote %1 into %2").arg(written.join(", "), directory), 8000);
+  return true;
+}
+
 bool MainWindow::exportCommands(const QString& path) {
   if (!hasExportablePlan()) {
     showError(tr("Nothing to export"), tr("Plan the scenario first (Plan ▸ Plan, F5)."));
@@ -838,6 +874,21 @@ void MainWindow::exportPlanFolderDialog() {
                                                         exportDirectory());
   if (!dir.isEmpty()) {
     exportPlanFolder(dir);
+  }
+}
+
+void MainWindow::exportPlotsDialog() {
+  const QString dir = QFileDialog::getExistingDirectory(this, tr("Export the plots into a folder"),
+                                                        exportDirectory());
+  if (dir.isEmpty()) {
+    return;
+  }
+  const QStringList formats{tr("SVG (vector)"), tr("PNG (1200 × 700)")};
+  bool ok = false;
+  const QString choice =
+      QInputDialog::getItem(this, tr("Plot format"), tr("Format:"), formats, 0, false, &ok);
+  if (ok) {
+    exportPlots(dir, choice == formats[0] ? "svg" : "png");
   }
 }
 

@@ -77,6 +77,10 @@ class MainWindow : public QMainWindow {
   /// Every file `cubeplan-cli plan` writes (plan.json, trajectory.csv, commands.csv,
   /// trajectory.oem, attitude.aem, the PNG plots), written atomically into `directory`.
   bool exportPlanFolder(const QString& directory);
+  /// The result plots (thrust, torque, velocity, angular velocity, as shown, with the
+  /// playback cursor) and the convergence chart, one file each in `directory`, as SVG or
+  /// PNG (`format` "svg" or "png"). Returns false (after a dialog) on failure.
+  bool exportPlots(const QString& directory, const QString& format);
   bool exportCommands(const QString& path);
   bool exportTrajectory(const QString& path);
   /// The 3-D view rendered off screen (size: the view's size in device pixels when empty).
@@ -113,6 +117,7 @@ class MainWindow : public QMainWindow {
   bool saveAs();
   void importMesh(const QString& file = {});
   void exportPlanFolderDialog();
+  void exportPlotsDialog();
   void exportCommandsDialog();
   void exportTrajectoryDialog();
   void exportViewDialog();
@@ -157,6 +162,7 @@ class MainWindow : public QMainWindow {
   QAction* saveAsAction_ = nullptr;
   QAction* importMeshAction_ = nullptr;
   QAction* exportPlanFolderAction_ = nullptr;
+  QAction* exportPlotsAction_ = nullptr;
   QAction* exportCommandsAction_ = nullptr;
   QAction* exportTrajectoryAction_ = nullptr;
   QAction* exportViewAction_ = nullptr;

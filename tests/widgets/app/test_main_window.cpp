@@ -328,6 +328,15 @@ void TestMainWindow::planThroughTheGui() {
   QVERIFY(readAll(folder + "/plan.json").contains("\"metrics\""));
   QVERIFY(!QImage(folder + "/path.png").isNull());
   QVERIFY(!QImage(folder + "/thrust.png").isNull());
+  // The plots as shown, as SVG: one file per chart, the convergence chart among them.
+  QVERIFY(action(&w, "actionExportPlots")->isEnabled());
+  const QString svgs = dir.filePath("svg");
+  QVERIFY(w.exportPlots(svgs, "svg"));
+  const QStringList files = QDir(svgs).entryList({"*.svg"}, QDir::Files);
+  QCOMPARE(files.size(), static_cast<qsizetype>(w.resultsPanel()->charts().size() + 1));
+  for (const QString& f : files) {
+    QVERIFY2(readAll(svgs + "/" + f).contains("<svg"), qPrintable(f));
+  }
 
   // Editing after planning keeps the plan shown until the next run.
   QVERIFY(w.document()->setClearance(0.03));
