@@ -40,7 +40,8 @@ set(CPACK_GENERATOR DEB)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)  # runtime libraries found with dpkg-shlibdeps
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "fonts-dejavu-core")
+# Qt loads its platform plugins (xcb, offscreen) at run time: dpkg-shlibdeps cannot see them.
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "fonts-dejavu-core, qt6-qpa-plugins")
 set(CPACK_DEBIAN_PACKAGE_DESCRIPTION
     "Plans the motions of small spacecraft near another object (docking, reconfiguration,\n\
  asteroid sampling) by cross-entropy optimisation of spline waypoints, with a 3-D desktop\n\
