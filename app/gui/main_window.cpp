@@ -34,6 +34,7 @@
 #include <QVBoxLayout>
 #include <cmath>
 #include <exception>
+#include <functional>
 
 #include "app/gui/autosave.hpp"
 #include "app/plan_command.hpp"
@@ -769,16 +770,16 @@ bool MainWindow::exportPlots(const QString& directory, const QString& format) {
   return true;
 }
 
-bool MainWindow::exportCommands(const QString& path) {
+bool MainWindow::exportText(const QString& path, const QString& what,
+                            const std::function<std::string(const planner::PlannedMotion&)>& text) {
   if (!hasExportablePlan()) {
     showError(tr("Nothing to export"), tr("Plan the scenario first (Plan ▸ Plan, F5)."));
     return false;
   }
   try {
-    const planner::Plan& p = result_->plan;
-    scene::writeFileAtomically(path.toStdString(), planner::commandsCsv(*p.timeline, kExportRate));
+    scene::writeFileAtomically(path.toStdString(), text(*result_->plan.timeline));
   } catch (const std::exception& e) {
-    showError(tr("Could not export the commands"), QString::fromStdString(e.what()));
+    showError(tr("Could not export the %1").arg(what), QString::fromStdString(e.what()));
     return false;
   }
   lastDirectory_ = QFileInfo(path).absolutePath();
@@ -786,22 +787,16 @@ bool MainWindow::exportCommands(const QString& path) {
   return true;
 }
 
+bool MainWindow::exportCommands(const QString& path) {
+  return exportText(path, tr("commands"), [](const planner::PlannedMotion& m) {
+    return planner::commandsCsv(m, kExportRate);
+  });
+}
+
 bool MainWindow::exportTrajectory(const QString& path) {
-  if (!hasExportablePlan()) {
-    showError(tr("Nothing to export"), tr("Plan the scenario first (Plan ▸ Plan, F5)."));
-    return false;
-  }
-  try {
-    const planner::Plan& p = result_->plan;
-    scene::writeFileAtomically(path.toStdString(),
-                               planner::trajectoryCsv(*p.timeline, kExportRate));
-  } catch (const std::exception& e) {
-    showError(tr("Could not export the trajectory"), QString::fromStdString(e.what()));
-    return false;
-  }
-  lastDirectory_ = QFileInfo(path).absolutePath();
-  statusBar()->showMessage(tr("Wrote %1").arg(path), 5000);
-  return true;
+  return exportText(path, tr("trajectory"), [](const planner::PlannedMotion& m) {
+    return planner::trajectoryCsv(m, kExportRate);
+  });
 }
 
 namespace {

@@ -5,7 +5,11 @@
 #include <QSize>
 #include <QString>
 #include <QStringList>
+#include <functional>
 #include <memory>
+#include <string>
+
+#include "planner/planned_motion.hpp"
 
 class QAction;
 class QDockWidget;
@@ -133,6 +137,9 @@ class MainWindow : public QMainWindow {
   void forgetPlan();
   void showError(const QString& title, const QString& text);
   QString exportDirectory() const;
+  /// Writes text(the plan's motion) to `path` atomically; a dialog naming `what` on failure.
+  bool exportText(const QString& path, const QString& what,
+                  const std::function<std::string(const planner::PlannedMotion&)>& text);
   /// A save-file dialog in the export directory, `suffix` added when the name has none.
   QString askSavePath(const QString& title, const QString& fileName, const QString& filter,
                       const char* suffix);
