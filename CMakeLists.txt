@@ -30,11 +30,18 @@ find_package(Threads REQUIRED)
 find_package(fcl 0.7 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+# The testbed room (testbed/): OpenCV for calibration and the LED pose estimation, MRPT's
+# comms and poses for the vehicle link and the table poses, libcrypto for the link's HMAC.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
+find_package(mrpt-comms REQUIRED)
+find_package(mrpt-poses REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 # The faces (widgets/, the desktop application, the plots the command line writes).
 find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets OpenGL OpenGLWidgets Charts Svg Test)
 
 add_subdirectory(planner)
 add_subdirectory(scene)
+add_subdirectory(testbed)
 add_subdirectory(widgets)
 add_subdirectory(app)
 

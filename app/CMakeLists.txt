@@ -1,9 +1,14 @@
 # What `plan` writes (plan.json, CSV, CCSDS, plots) and the other commands, shared by
 # cubeplan-cli and the desktop application (--headless, File > Export > Plan Folder).
-add_library(cubeplan_app_commands STATIC plan_command.cpp)
+# One source per command family: plan_command.cpp, and the testbed's *_command.cpp.
+file(GLOB CUBEPLAN_APP_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_command.cpp)
+add_library(cubeplan_app_commands STATIC ${CUBEPLAN_APP_COMMAND_SOURCES})
 target_include_directories(cubeplan_app_commands PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(cubeplan_app_commands PUBLIC cubeplan::planner cubeplan::scene
                       cubeplan_widgets_plots PRIVATE cubeplan_warnings)
+if(TARGET cubeplan_testbed)
+  target_link_libraries(cubeplan_app_commands PUBLIC cubeplan::testbed)
+endif()
 target_compile_definitions(cubeplan_app_commands PRIVATE CUBEPLAN_VERSION="${PROJECT_VERSION}")
 
 add_executable(cubeplan-cli cli_main.cpp)
@@ -20,7 +25,7 @@ if(CUBEPLAN_GUI_SOURCES)
   target_include_directories(cubeplan_gui PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(cubeplan_gui PUBLIC cubeplan_app_commands cubeplan::scene
                         cubeplan::planner Qt6::Widgets PRIVATE cubeplan_warnings)
-  foreach(room plots view editor planning)
+  foreach(room plots view editor planning testbed)
     if(TARGET cubeplan_widgets_${room})
       target_link_libraries(cubeplan_gui PUBLIC cubeplan_widgets_${room})
     endif()

@@ -16,6 +16,11 @@ endfunction()
 
 cubeplan_add_test_room(planner cubeplan::planner)
 cubeplan_add_test_room(scene cubeplan::scene)
+if(TARGET cubeplan_testbed)
+  # The tests may call OpenCV directly to compare with its own results.
+  cubeplan_add_test_room(testbed cubeplan::testbed opencv_core opencv_imgproc opencv_imgcodecs
+                         opencv_calib3d)
+endif()
 
 # The command line as a user runs it.
 add_test(NAME cli.verify_builtin_example COMMAND cubeplan-cli verify)

@@ -3,6 +3,7 @@
 #   view/     the 3-D scene view (QOpenGLWidget with a small shader renderer)
 #   editor/   the mission document, undoable edits, pose/vehicle/environment panels
 #   planning/ the planner panel and worker thread, convergence and result plots, playback
+#   testbed/  the calibration, camera and testbed (link, monitoring) panels over testbed/
 # A sub-room links Qt, cubeplan::scene and cubeplan::planner, and the sub-rooms listed
 # after its name (arrows point one way: planning → plots, editor → view).
 function(cubeplan_widgets_room room)
@@ -29,3 +30,7 @@ cubeplan_widgets_room(plots)
 cubeplan_widgets_room(view)
 cubeplan_widgets_room(editor view)
 cubeplan_widgets_room(planning plots)
+cubeplan_widgets_room(testbed view planning)
+if(TARGET cubeplan_widgets_testbed)
+  target_link_libraries(cubeplan_widgets_testbed PUBLIC cubeplan::testbed)
+endif()
