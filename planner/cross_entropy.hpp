@@ -12,9 +12,9 @@
 #include "planner/gaussian_mixture.hpp"
 
 /// A generic cross-entropy optimizer over R^n with Gaussian-mixture sampling
-/// distributions (the paper's Algorithm 1, §V, with the corrections of
-/// docs/paper-notes.md §5). It knows nothing of trajectories: a problem supplies the
-/// initial distribution, an optional projection of samples and an evaluator.
+/// distributions (the paper's Algorithm 1, §V, corrected as docs/engine.md says). It
+/// knows nothing of trajectories: a problem supplies the initial distribution, an
+/// optional projection of samples and an evaluator.
 ///
 /// One iteration j:
 ///  1. draw N samples sequentially from p_{j−1} with ONE std::mt19937_64 seeded once from

@@ -5,7 +5,7 @@
 #include <vector>
 
 /// Attitude curves through waypoint rotations in exponential coordinates (paper §IV C,
-/// eq. (34), with the corrected cubic coefficient of docs/paper-notes.md §4).
+/// eq. (34), with the corrected cubic coefficient of docs/engine.md, Corrections to the paper).
 ///
 /// With Δ = T/(m+1) and t_i = iΔ, on segment i the curve is R(t_i + h) = R_i exp(r(h))
 /// with body rate ω = dexp(−r) ṙ. Let L_i = log(R_iᵀ R_{i+1}) (R_{m+1} ≡ Rg):
