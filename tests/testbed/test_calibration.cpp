@@ -1,0 +1,232 @@
+#include "testbed/calibration.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+#include "testbed/camera_file.hpp"
+
+namespace tb = cubeplan::testbed;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kData = std::string(CUBEPLAN_TEST_DATA) + "/calib";
+const char* kNames[] = {"left01", "left02", "left03", "left04", "left05", "left06", "left07",
+                        "left08", "left09", "left11", "left12", "left13", "left14"};
+
+tb::Board board() {
+  return tb::Board{tb::BoardKind::Chessboard, 9, 6, 0.025};
+}
+
+// The 13 views, detected once per test binary.
+const std::vector<tb::Detection>& views() {
+  static const std::vector<tb::Detection> v = [] {
+    std::vector<tb::Detection> d;
+    for (const char* n : kNames)
+      d.push_back(tb::detectBoard(tb::readImage(kData + "/" + n + ".jpg"), board()));
+    return d;
+  }();
+  return v;
+}
+
+const tb::CalibrationResult& defaultResult() {
+  static const tb::CalibrationResult r = tb::calibrate(views(), board());
+  return r;
+}
+
+const tb::CalibrationResult& aspectResult() {
+  static const tb::CalibrationResult r = [] {
+    tb::CalibrationFlags f;
+    f.fixAspectRatio = true;
+    return tb::calibrate(views(), board(), f);
+  }();
+  return r;
+}
+
+const tb::CameraModel& reference() {
+  static const tb::CameraModel c = tb::readCameraFile(kData + "/left_intrinsics.yml");
+  return c;
+}
+
+}  // namespace
+
+TEST(Calibration, FindsTheBoardInEveryView) {
+  ASSERT_EQ(views().size(), 13u);
+  for (std::size_t i = 0; i < views().size(); ++i) {
+    EXPECT_TRUE(views()[i].found) << kNames[i];
+    EXPECT_EQ(views()[i].points.size(), 54u) << kNames[i];
+    EXPECT_EQ(views()[i].imageWidth, 640);
+  }
+}
+
+// Flags 0: the RMS is OpenCV's own calibrateCamera's on the same corners, and the
+// intrinsics agree with OpenCV's reference file to 0.5 %.
+TEST(Calibration, DefaultFlagsMatchOpenCv) {
+  const tb::CalibrationResult& r = defaultResult();
+  std::vector<std::vector<cv::Point3f>> obj;
+  std::vector<std::vector<cv::Point2f>> img;
+  std::vector<cv::Point3f> o;
+  for (const auto& p : board().objectPoints())
+    o.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.0f);
+  for (const auto& v : views()) {
+    std::vector<cv::Point2f> pts;
+    for (const auto& p : v.points)
+      pts.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+    img.push_back(pts);
+    obj.push_back(o);
+  }
+  cv::Mat K, D;
+  std::vector<cv::Mat> rv, tv;
+  const double rms = cv::calibrateCamera(obj, img, cv::Size(640, 480), K, D, rv, tv);
+  EXPECT_NEAR(r.rms, rms, 0.01);
+  const Eigen::Matrix3d& ref = reference().K;
+  EXPECT_NEAR(r.fx.value, ref(0, 0), 0.005 * ref(0, 0));
+  EXPECT_NEAR(r.fy.value, ref(1, 1), 0.005 * ref(1, 1));
+  EXPECT_NEAR(r.cx.value, ref(0, 2), 0.005 * ref(0, 2));
+  EXPECT_NEAR(r.cy.value, ref(1, 2), 0.005 * ref(1, 2));
+  EXPECT_EQ(r.camera.distortion.size(), 5u);
+  EXPECT_EQ(r.perViewRms.size(), 13u);
+  EXPECT_EQ(r.extrinsics.size(), 13u);
+  // The intervals are real: positive and narrower than the value.
+  EXPECT_GT(r.fx.halfWidth, 0.0);
+  EXPECT_LT(r.fx.halfWidth, 0.05 * r.fx.value);
+  std::printf("flags 0: RMS %.4f px (OpenCV %.4f), fx %.3f fy %.3f cx %.3f cy %.3f\n", r.rms, rms,
+              r.fx.value, r.fy.value, r.cx.value, r.cy.value);
+}
+
+// With fix-aspect-ratio and the sample's corner refinement: OpenCV's reference RMS
+// (0.3926 px) and left02 the worst view, as the reference file records.
+TEST(Calibration, FixAspectRatioReproducesTheSample) {
+  const tb::CalibrationResult& r = aspectResult();
+  EXPECT_NEAR(r.rms, 0.393, 0.02);
+  EXPECT_DOUBLE_EQ(r.fx.value, r.fy.value);
+  EXPECT_EQ(std::string(kNames[r.worstView()]), "left02");
+  EXPECT_NEAR(r.perViewRms[1], 1.182, 0.1);
+  const Eigen::Matrix3d& ref = reference().K;
+  EXPECT_NEAR(r.fx.value, ref(0, 0), 0.005 * ref(0, 0));
+  std::printf("fix-aspect-ratio: RMS %.4f px, f %.3f cx %.3f cy %.3f, left02 %.3f px\n", r.rms,
+              r.fx.value, r.cx.value, r.cy.value, r.perViewRms[1]);
+}
+
+// Neither tool's rules call the 13 views enough, and the verdicts say so.
+TEST(Calibration, SampleSetIsNotEnoughByEitherTool) {
+  const tb::CalibrationResult& r = aspectResult();
+  const tb::Coverage c = tb::coverage(views());
+  const tb::Verdict ic = tb::interactiveCalibrationVerdict(r, c);
+  EXPECT_FALSE(ic.enough);
+  EXPECT_NE(ic.summary.find("NOT enough by OpenCV interactive-calibration"), std::string::npos);
+  EXPECT_NE(ic.summary.find("coverage"), std::string::npos) << ic.summary;
+  std::vector<tb::ViewMetrics> m;
+  for (const auto& v : views())
+    m.push_back(tb::viewMetrics(v, board()));
+  const tb::RosProgress p = tb::rosProgress(m);
+  const tb::Verdict ros = tb::rosVerdict(p);
+  EXPECT_FALSE(ros.enough);
+  EXPECT_NE(ros.summary.find("NOT enough by ROS"), std::string::npos);
+  EXPECT_LT(p.keptCount, 40);
+  std::printf("%s\n%s\ncoverage %.3f, ROS kept %d, bars %.2f %.2f %.2f %.2f\n", ic.summary.c_str(),
+              ros.summary.c_str(), c.quality, p.keptCount, p.bars[0], p.bars[1], p.bars[2],
+              p.bars[3]);
+}
+
+// Dropping the worst view and recalibrating lowers the RMS.
+TEST(Calibration, DroppingTheWorstViewLowersRms) {
+  const tb::CalibrationResult& r = aspectResult();
+  std::vector<tb::Detection> rest = views();
+  rest.erase(rest.begin() + static_cast<std::ptrdiff_t>(r.worstView()));
+  tb::CalibrationFlags f;
+  f.fixAspectRatio = true;
+  const tb::CalibrationResult r2 = tb::calibrate(rest, board(), f);
+  EXPECT_EQ(r2.perViewRms.size(), 12u);
+  EXPECT_LT(r2.rms, r.rms - 0.05);
+}
+
+// The camera written by a calibration reads back from both files.
+TEST(Calibration, ResultRoundTripsThroughBothFiles) {
+  const tb::CalibrationResult& r = defaultResult();
+  const fs::path dir = fs::temp_directory_path() / "cubeplan-calibration-roundtrip";
+  fs::create_directories(dir);
+  tb::writeOpenCvCameraFile((dir / "camera.yml").string(), r.camera, r.record());
+  tb::writeRosCameraInfo((dir / "camera_info.yaml").string(), r.camera);
+  for (const char* f : {"camera.yml", "camera_info.yaml"}) {
+    const tb::CameraModel c = tb::readCameraFile((dir / f).string());
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        EXPECT_NEAR(c.K(i, j), r.camera.K(i, j), 1e-12 * std::max(1.0, std::abs(r.camera.K(i, j))));
+    ASSERT_EQ(c.distortion.size(), 5u);
+    for (std::size_t i = 0; i < 5; ++i)
+      EXPECT_NEAR(c.distortion[i], r.camera.distortion[i],
+                  1e-12 * std::abs(r.camera.distortion[i]));
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Calibration, RosMetricsAndKeepRule) {
+  // A board filling the middle of the image, square to the camera: X = Y = 0.5, no skew.
+  tb::Board b{tb::BoardKind::Chessboard, 3, 3, 0.01};
+  tb::Detection d;
+  d.found = true;
+  d.imageWidth = 400;
+  d.imageHeight = 400;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      d.points.emplace_back(150.0 + 50.0 * j, 150.0 + 50.0 * i);
+  const tb::ViewMetrics m = tb::viewMetrics(d, b);
+  EXPECT_NEAR(m.x, 0.5, 1e-12);
+  EXPECT_NEAR(m.y, 0.5, 1e-12);
+  EXPECT_NEAR(m.size, 0.25, 1e-12);  // √(100² / 400²)
+  EXPECT_NEAR(m.skew, 0.0, 1e-12);
+  tb::ViewMetrics near = m, far = m;
+  near.x += 0.1;
+  near.y += 0.1;  // L1 0.2: not above the threshold
+  far.x += 0.21;
+  EXPECT_FALSE(tb::isNovelView(near, {m}));
+  EXPECT_TRUE(tb::isNovelView(far, {m}));
+  const tb::RosProgress p = tb::rosProgress({m, near, far});
+  EXPECT_EQ(p.keptCount, 2);
+  EXPECT_NEAR(p.bars[0], 0.21 / 0.7, 1e-12);
+  EXPECT_NEAR(p.bars[2], 0.25 / 0.4, 1e-12);
+}
+
+TEST(Calibration, BadInputNamesTheProblem) {
+  tb::Board b;
+  EXPECT_THROW(tb::parseBoardSize("9by6", b), tb::CalibrationError);
+  EXPECT_THROW(tb::parseBoardSize("1x6", b), tb::CalibrationError);
+  EXPECT_THROW(tb::parseBoardSize("x6", b), tb::CalibrationError);
+  tb::parseBoardSize("7x5", b);
+  EXPECT_EQ(b.width, 7);
+  EXPECT_EQ(b.height, 5);
+  try {
+    tb::parseFlags("fix-aspect-ratio,fix-k9");
+    ADD_FAILURE();
+  } catch (const tb::CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("'fix-k9'"), std::string::npos);
+  }
+  const tb::CalibrationFlags f = tb::parseFlags("zero-tangential,rational-model");
+  EXPECT_EQ(f.names(), "zero-tangential,rational-model");
+  EXPECT_THROW(tb::calibrate({views()[0], views()[1]}, board()), tb::CalibrationError);
+  tb::Detection missing;
+  EXPECT_THROW(tb::calibrate({views()[0], views()[1], missing}, board()), tb::CalibrationError);
+}
+
+// The asymmetric circles grid: its object points follow OpenCV's layout.
+TEST(Calibration, AsymmetricGridLayout) {
+  tb::Board b{tb::BoardKind::AsymmetricCircles, 4, 11, 0.02};
+  const auto p = b.objectPoints();
+  ASSERT_EQ(p.size(), 44u);
+  EXPECT_DOUBLE_EQ(p[1].x(), 0.04);
+  EXPECT_DOUBLE_EQ(p[4].x(), 0.02);
+  EXPECT_DOUBLE_EQ(p[4].y(), 0.02);
+}
+
+TEST(Calibration, UndistortKeepsSize) {
+  const tb::Image img = tb::readImage(kData + "/left01.jpg");
+  const tb::Image u = tb::undistort(img, defaultResult().camera);
+  EXPECT_EQ(u.width, img.width);
+  EXPECT_EQ(u.height, img.height);
+  EXPECT_NE(u.pixels, img.pixels);
+}
