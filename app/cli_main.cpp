@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "app/calibrate_command.hpp"
 #include "app/plan_command.hpp"
 #include "planner/errors.hpp"
 #include "planner/inversion.hpp"
@@ -91,6 +92,13 @@ check: a plan failed its open-loop check, violates a bound or misses the goal, o
 exports disagree; 5 no feasible plan; 6 cancelled (the best plan so far is written
 when one exists).
 )";
+
+// kUsage with the testbed commands' entries added before `verify`.
+std::string usageText() {
+  std::string u = kUsage;
+  u.insert(u.find("  verify    Generate"), kCalibrateUsage);
+  return u;
+}
 
 struct VerifyOptions {
   std::string system = "all";
@@ -288,11 +296,11 @@ int runStudyCommand(const std::vector<std::string>& args) {
 int main(int argc, char** argv) {
   const std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) {
-    std::fputs(kUsage, stderr);
+    std::fputs(usageText().c_str(), stderr);
     return kExitUsage;
   }
   if (args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
-    std::fputs(kUsage, stdout);
+    std::fputs(usageText().c_str(), stdout);
     return kExitOk;
   }
   if (args[0] == "--version") {
@@ -362,6 +370,9 @@ int main(int argc, char** argv) {
         return kExitUsage;
       }
       return runValidate(args[1]);
+    }
+    if (args[0] == "calibrate") {
+      return runCalibrate(args);
     }
     if (args[0] == "plan") {
       PlanOptions o;

@@ -338,7 +338,8 @@ CalibrationResult calibrate(const std::vector<Detection>& views, const Board& bo
     const double s = stdIntrinsics.at<double>(i);
     return std::isfinite(s) ? 1.96 * s : 0.0;
   };
-  r.fx = {r.camera.K(0, 0), sigma(0)};
+  // With the aspect ratio fixed fx is aspectRatio · fy: its interval is fy's, scaled.
+  r.fx = {r.camera.K(0, 0), flags.fixAspectRatio ? flags.aspectRatio * sigma(1) : sigma(0)};
   r.fy = {r.camera.K(1, 1), sigma(1)};
   r.cx = {r.camera.K(0, 2), sigma(2)};
   r.cy = {r.camera.K(1, 2), sigma(3)};

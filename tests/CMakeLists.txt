@@ -181,3 +181,29 @@ cli_case(plots.help_documents_no_plots "--no-plots.*bench --study" --help)
 cli_case(plots.study_bad_samples_list "invalid input: --samples-list: .*'x'"
          bench --study --samples-list 30,x --out ${out}/x)
 cli_exit(plots.bench_study_option_needs_study 2 bench --placements 2)
+
+# calibrate (calib helper): the OpenCV sample's 13 chessboard views (tests/data/calib).
+set(calib ${CMAKE_CURRENT_SOURCE_DIR}/data/calib)
+file(GLOB calib_images ${calib}/left*.jpg)
+cli_case(calibrate_sample
+         "RMS reprojection error: 0\\.39[0-9]* px over 13 views.*worst views \\(RMS px\\): left02\\.jpg.*NOT enough by OpenCV interactive-calibration.*NOT enough by ROS camera_calibration.*wrote .*camera\\.yml, .*camera_info\\.yaml"
+         calibrate --board 9x6 --square 0.025 --out ${out}/calib ${calib_images})
+cli_case(calibrate_folder_fix_aspect "flags: fix-aspect-ratio.*RMS reprojection error: 0\\.39"
+         calibrate --board 9x6 --square 0.025 --flags fix-aspect-ratio --out ${out}/calib-a ${calib})
+cli_case(calibrate_missing_image "invalid input: .*left99\\.jpg: missing"
+         calibrate --board 9x6 --square 0.025 --out ${out}/x ${calib}/left01.jpg ${calib}/left99.jpg)
+cli_exit(calibrate_missing_image 3 calibrate --board 9x6 --square 0.025 --out ${out}/x
+         ${calib}/left99.jpg)
+cli_case(calibrate_no_board "invalid input: no 7x4 chessboard found in any of the 2 images"
+         calibrate --board 7x4 --square 0.025 --out ${out}/x ${calib}/left01.jpg ${calib}/left02.jpg)
+cli_exit(calibrate_no_board 3 calibrate --board 7x4 --square 0.025 --out ${out}/x
+         ${calib}/left01.jpg)
+cli_case(calibrate_bad_board "invalid input: --board: '9by6' is not WxH"
+         calibrate --board 9by6 --square 0.025 --out ${out}/x ${calib}/left01.jpg)
+cli_exit(calibrate_bad_board 3 calibrate --board 9by6 --square 0.025 --out ${out}/x
+         ${calib}/left01.jpg)
+cli_case(calibrate_bad_flag "invalid input: --flags: unknown flag 'fix-k9'"
+         calibrate --board 9x6 --square 0.025 --flags fix-k9 --out ${out}/x ${calib}/left01.jpg)
+cli_exit(calibrate_unknown_option 2 calibrate --board 9x6 --square 0.025 --bogus --out ${out}/x
+         ${calib}/left01.jpg)
+cli_case(calibrate_help "calibrate --board WxH --square S --out DIR" --help)

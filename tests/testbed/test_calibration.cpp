@@ -52,9 +52,21 @@ const tb::CameraModel& reference() {
   return c;
 }
 
+// A complete 9x6 detection on a 640x480 image (a fronto-parallel grid).
+tb::Detection synthetic() {
+  tb::Detection d;
+  d.found = true;
+  d.imageWidth = 640;
+  d.imageHeight = 480;
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 9; ++j)
+      d.points.emplace_back(100.0 + 40.0 * j, 100.0 + 40.0 * i);
+  return d;
+}
+
 }  // namespace
 
-TEST(Calibration, FindsTheBoardInEveryView) {
+static void checkFindsTheBoardInEveryView() {
   ASSERT_EQ(views().size(), 13u);
   for (std::size_t i = 0; i < views().size(); ++i) {
     EXPECT_TRUE(views()[i].found) << kNames[i];
@@ -65,7 +77,7 @@ TEST(Calibration, FindsTheBoardInEveryView) {
 
 // Flags 0: the RMS is OpenCV's own calibrateCamera's on the same corners, and the
 // intrinsics agree with OpenCV's reference file to 0.5 %.
-TEST(Calibration, DefaultFlagsMatchOpenCv) {
+static void checkDefaultFlagsMatchOpenCv() {
   const tb::CalibrationResult& r = defaultResult();
   std::vector<std::vector<cv::Point3f>> obj;
   std::vector<std::vector<cv::Point2f>> img;
@@ -100,7 +112,7 @@ TEST(Calibration, DefaultFlagsMatchOpenCv) {
 
 // With fix-aspect-ratio and the sample's corner refinement: OpenCV's reference RMS
 // (0.3926 px) and left02 the worst view, as the reference file records.
-TEST(Calibration, FixAspectRatioReproducesTheSample) {
+static void checkFixAspectRatioReproducesTheSample() {
   const tb::CalibrationResult& r = aspectResult();
   EXPECT_NEAR(r.rms, 0.393, 0.02);
   EXPECT_DOUBLE_EQ(r.fx.value, r.fy.value);
@@ -113,7 +125,7 @@ TEST(Calibration, FixAspectRatioReproducesTheSample) {
 }
 
 // Neither tool's rules call the 13 views enough, and the verdicts say so.
-TEST(Calibration, SampleSetIsNotEnoughByEitherTool) {
+static void checkSampleSetIsNotEnoughByEitherTool() {
   const tb::CalibrationResult& r = aspectResult();
   const tb::Coverage c = tb::coverage(views());
   const tb::Verdict ic = tb::interactiveCalibrationVerdict(r, c);
@@ -134,7 +146,7 @@ TEST(Calibration, SampleSetIsNotEnoughByEitherTool) {
 }
 
 // Dropping the worst view and recalibrating lowers the RMS.
-TEST(Calibration, DroppingTheWorstViewLowersRms) {
+static void checkDroppingTheWorstViewLowersRms() {
   const tb::CalibrationResult& r = aspectResult();
   std::vector<tb::Detection> rest = views();
   rest.erase(rest.begin() + static_cast<std::ptrdiff_t>(r.worstView()));
@@ -146,7 +158,7 @@ TEST(Calibration, DroppingTheWorstViewLowersRms) {
 }
 
 // The camera written by a calibration reads back from both files.
-TEST(Calibration, ResultRoundTripsThroughBothFiles) {
+static void checkResultRoundTripsThroughBothFiles() {
   const tb::CalibrationResult& r = defaultResult();
   const fs::path dir = fs::temp_directory_path() / "cubeplan-calibration-roundtrip";
   fs::create_directories(dir);
@@ -163,6 +175,21 @@ TEST(Calibration, ResultRoundTripsThroughBothFiles) {
                   1e-12 * std::abs(r.camera.distortion[i]));
   }
   fs::remove_all(dir);
+}
+
+// The acceptance checks on the 13 views, in one test so that the board is detected and the
+// camera calibrated once (each ctest case is a process of its own).
+TEST(Calibration, AcceptanceOnOpenCvSampleViews) {
+  for (const auto& [name, check] : std::initializer_list<std::pair<const char*, void (*)()>>{
+           {"finds the board in every view", checkFindsTheBoardInEveryView},
+           {"flags 0 match OpenCV", checkDefaultFlagsMatchOpenCv},
+           {"fix-aspect-ratio reproduces the sample", checkFixAspectRatioReproducesTheSample},
+           {"not enough by either tool", checkSampleSetIsNotEnoughByEitherTool},
+           {"dropping the worst view", checkDroppingTheWorstViewLowersRms},
+           {"both files round trip", checkResultRoundTripsThroughBothFiles}}) {
+    SCOPED_TRACE(name);
+    check();
+  }
 }
 
 TEST(Calibration, RosMetricsAndKeepRule) {
@@ -208,9 +235,9 @@ TEST(Calibration, BadInputNamesTheProblem) {
   }
   const tb::CalibrationFlags f = tb::parseFlags("zero-tangential,rational-model");
   EXPECT_EQ(f.names(), "zero-tangential,rational-model");
-  EXPECT_THROW(tb::calibrate({views()[0], views()[1]}, board()), tb::CalibrationError);
+  EXPECT_THROW(tb::calibrate({synthetic(), synthetic()}, board()), tb::CalibrationError);
   tb::Detection missing;
-  EXPECT_THROW(tb::calibrate({views()[0], views()[1], missing}, board()), tb::CalibrationError);
+  EXPECT_THROW(tb::calibrate({synthetic(), synthetic(), missing}, board()), tb::CalibrationError);
 }
 
 // The asymmetric circles grid: its object points follow OpenCV's layout.
@@ -225,7 +252,7 @@ TEST(Calibration, AsymmetricGridLayout) {
 
 TEST(Calibration, UndistortKeepsSize) {
   const tb::Image img = tb::readImage(kData + "/left01.jpg");
-  const tb::Image u = tb::undistort(img, defaultResult().camera);
+  const tb::Image u = tb::undistort(img, reference());
   EXPECT_EQ(u.width, img.width);
   EXPECT_EQ(u.height, img.height);
   EXPECT_NE(u.pixels, img.pixels);
