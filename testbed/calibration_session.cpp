@@ -1,0 +1,436 @@
+#include "testbed/calibration_session.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <system_error>
+
+namespace cubeplan::testbed {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+bool isImageFile(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  for (const char* e : {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm"})
+    if (ext == e)
+      return true;
+  return false;
+}
+
+/// A camera frame as an 8-bit image (grey stays grey; anything else becomes B, G, R).
+Image frameToImage(const cv::Mat& frame) {
+  cv::Mat m = frame;
+  if (m.depth() != CV_8U) {
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(m.reshape(1), &lo, &hi);
+    m.convertTo(m, CV_8U, hi > lo ? 255.0 / (hi - lo) : 1.0, hi > lo ? -lo * 255.0 / (hi - lo) : 0);
+  }
+  if (m.channels() == 4)
+    cv::cvtColor(m, m, cv::COLOR_BGRA2BGR);
+  else if (m.channels() == 2)
+    cv::cvtColor(m, m, cv::COLOR_BGR5652BGR);
+  Image image;
+  image.width = m.cols;
+  image.height = m.rows;
+  image.channels = m.channels();
+  const std::size_t row = static_cast<std::size_t>(m.cols) * m.channels();
+  image.pixels.resize(row * static_cast<std::size_t>(m.rows));
+  for (int y = 0; y < m.rows; ++y)
+    std::copy(
+        m.ptr<std::uint8_t>(y), m.ptr<std::uint8_t>(y) + row,
+        image.pixels.begin() + static_cast<std::ptrdiff_t>(row * static_cast<std::size_t>(y)));
+  return image;
+}
+
+double meanMotion(const Detection& a, const Detection& b) {
+  double sum = 0.0;
+  for (std::size_t i = 0; i < a.points.size(); ++i)
+    sum += (a.points[i] - b.points[i]).norm();
+  return sum / static_cast<double>(std::max<std::size_t>(1, a.points.size()));
+}
+
+}  // namespace
+
+struct CalibrationSession::State {
+  Board board;
+  CalibrationFlags flags;
+  StillRule still;
+  std::vector<CalibrationView> views;
+  std::optional<CalibrationResult> result;
+  std::string problem;
+  std::shared_ptr<const Image> current;
+  std::shared_ptr<const Image> currentUndistorted;
+  Detection currentDetection;
+  std::string currentLabel;
+  int selected = -1;
+  std::unique_ptr<cv::VideoCapture> camera;
+  std::string cameraSource;
+  long framesRead = 0;
+  int stillFrames = 0;
+  Detection previous;
+  std::string status = "no views yet";
+  std::vector<std::string> errors;
+  std::uint64_t serial = 0;
+
+  void undistortCurrent() {
+    currentUndistorted.reset();
+    if (result && current && current->width == result->camera.width &&
+        current->height == result->camera.height)
+      currentUndistorted = std::make_shared<const Image>(undistort(*current, result->camera));
+  }
+
+  void recalibrate() {
+    result.reset();
+    problem.clear();
+    if (views.size() < 3) {
+      problem = std::to_string(views.size()) + " views: at least 3 are needed to calibrate";
+    } else {
+      std::vector<Detection> d;
+      for (const auto& v : views)
+        d.push_back(v.detection);
+      try {
+        result = calibrate(d, board, flags);
+      } catch (const CalibrationError& e) {
+        problem = e.what();
+      }
+    }
+    undistortCurrent();
+  }
+
+  void show(int index) {
+    if (index < 0 || index >= static_cast<int>(views.size())) {
+      selected = -1;
+      current.reset();
+      currentDetection = {};
+      currentLabel.clear();
+    } else {
+      const CalibrationView& v = views[static_cast<std::size_t>(index)];
+      selected = index;
+      current = v.image;
+      currentDetection = v.detection;
+      currentLabel = v.label;
+    }
+    undistortCurrent();
+  }
+
+  CalibrationSnapshot snapshot(bool busy) const {
+    CalibrationSnapshot s;
+    s.serial = serial;
+    s.board = board;
+    s.flags = flags;
+    s.views = views;
+    s.result = result;
+    s.calibrationProblem = problem;
+    std::vector<Detection> d;
+    std::vector<ViewMetrics> m;
+    for (const auto& v : views) {
+      d.push_back(v.detection);
+      m.push_back(v.metrics);
+    }
+    s.coverage = coverage(d);
+    s.ros = rosProgress(m);
+    s.rosVerdict = rosVerdict(s.ros);
+    if (result)
+      s.interactiveVerdict = interactiveCalibrationVerdict(*result, s.coverage);
+    s.current = current;
+    s.currentUndistorted = currentUndistorted;
+    s.currentDetection = currentDetection;
+    s.currentLabel = currentLabel;
+    s.selectedView = selected;
+    s.cameraOpen = camera != nullptr;
+    s.cameraSource = cameraSource;
+    s.busy = busy;
+    s.status = status;
+    s.errors = errors;
+    return s;
+  }
+
+  void addImage(std::shared_ptr<const Image> image, const std::string& label) {
+    Detection d = detectBoard(*image, board);
+    current = image;
+    currentDetection = d;
+    currentLabel = label;
+    selected = -1;
+    if (!d.found) {
+      errors.push_back(label + ": no " + std::to_string(board.width) + "x" +
+                       std::to_string(board.height) + " board found");
+      return;
+    }
+    if (!views.empty() && (image->width != views.front().image->width ||
+                           image->height != views.front().image->height)) {
+      errors.push_back(
+          label + ": " + std::to_string(image->width) + "x" + std::to_string(image->height) +
+          ", the other views are " + std::to_string(views.front().image->width) + "x" +
+          std::to_string(views.front().image->height) + " (one camera, one image size)");
+      return;
+    }
+    CalibrationView v{label, std::move(image), d, viewMetrics(d, board)};
+    views.push_back(std::move(v));
+    selected = static_cast<int>(views.size()) - 1;
+  }
+
+  void grabFrame() {
+    cv::Mat frame;
+    bool ok = false;
+    try {
+      ok = camera->read(frame) && !frame.empty();
+    } catch (const cv::Exception& e) {
+      errors.push_back("camera '" + cameraSource + "': " + e.err);
+    }
+    if (!ok) {
+      if (framesRead == 0)
+        errors.push_back("camera '" + cameraSource + "': no frames");
+      status = "camera '" + cameraSource + "' closed after " + std::to_string(framesRead) +
+               " frames (end of the stream)";
+      camera.reset();
+      return;
+    }
+    ++framesRead;
+    auto image = std::make_shared<const Image>(frameToImage(frame));
+    Detection d = detectBoard(*image, board);
+    current = image;
+    currentDetection = d;
+    currentLabel = "camera frame " + std::to_string(framesRead);
+    selected = -1;
+    currentUndistorted.reset();
+    const bool sameBoard = d.found && previous.found && previous.points.size() == d.points.size() &&
+                           previous.imageWidth == d.imageWidth;
+    if (sameBoard && meanMotion(d, previous) < still.pixels)
+      ++stillFrames;
+    else
+      stillFrames = d.found ? 1 : 0;
+    previous = d;
+    if (!d.found) {
+      status = "live: no board in view";
+    } else if (stillFrames < still.frames) {
+      status = "live: board found; hold it still to capture";
+    } else {
+      std::vector<ViewMetrics> kept;
+      for (const auto& v : views)
+        kept.push_back(v.metrics);
+      const ViewMetrics m = viewMetrics(d, board);
+      if (!views.empty() && (image->width != views.front().image->width ||
+                             image->height != views.front().image->height)) {
+        status = "live: the camera's image size differs from the views'";
+      } else if (!isNovelView(m, kept)) {
+        status = "live: board still, but too close to a kept view (move or tilt it)";
+      } else {
+        views.push_back({currentLabel, image, d, m});
+        selected = static_cast<int>(views.size()) - 1;
+        stillFrames = 0;
+        status = "live: captured " + currentLabel + " (" + std::to_string(views.size()) + " views)";
+        recalibrate();
+      }
+    }
+    if (!currentUndistorted)
+      undistortCurrent();
+  }
+};
+
+CalibrationSession::CalibrationSession(std::function<void()> onSnapshot)
+    : onSnapshot_(std::move(onSnapshot)), state_(std::make_unique<State>()) {
+  snapshot_ = std::make_shared<const CalibrationSnapshot>(state_->snapshot(false));
+  worker_ = std::jthread([this](std::stop_token stop) { run(stop); });
+}
+
+CalibrationSession::~CalibrationSession() {
+  worker_.request_stop();
+  wake_.notify_all();
+  if (worker_.joinable())
+    worker_.join();
+}
+
+std::shared_ptr<const CalibrationSnapshot> CalibrationSession::snapshot() const {
+  std::lock_guard lock(mutex_);
+  return snapshot_;
+}
+
+void CalibrationSession::post(Command command) {
+  {
+    std::lock_guard lock(mutex_);
+    queue_.push_back(std::move(command));
+  }
+  wake_.notify_all();
+}
+
+void CalibrationSession::run(std::stop_token stop) {
+  State& s = *state_;
+  while (!stop.stop_requested()) {
+    Command command;
+    {
+      std::unique_lock lock(mutex_);
+      if (!s.camera)
+        wake_.wait(lock, stop, [&] { return !queue_.empty(); });
+      if (stop.stop_requested())
+        break;
+      if (!queue_.empty()) {
+        command = std::move(queue_.front());
+        queue_.pop_front();
+      }
+    }
+    if (command)
+      command(s);
+    else if (s.camera)
+      s.grabFrame();
+    else
+      continue;
+    ++s.serial;
+    bool busy = false;
+    {
+      std::lock_guard lock(mutex_);
+      busy = !queue_.empty();
+    }
+    auto published = std::make_shared<const CalibrationSnapshot>(s.snapshot(busy));
+    {
+      std::lock_guard lock(mutex_);
+      snapshot_ = std::move(published);
+    }
+    if (onSnapshot_)
+      onSnapshot_();
+  }
+}
+
+void CalibrationSession::addFiles(std::vector<std::string> paths) {
+  post([paths = std::move(paths)](State& s) {
+    std::vector<std::string> files;
+    for (const auto& p : paths) {
+      std::error_code ec;
+      if (fs::is_directory(p, ec)) {
+        std::vector<std::string> inside;
+        for (const auto& e : fs::directory_iterator(p, ec))
+          if (e.is_regular_file() && isImageFile(e.path()))
+            inside.push_back(e.path().string());
+        if (inside.empty())
+          s.errors.push_back(p + ": the folder holds no image files");
+        std::sort(inside.begin(), inside.end());
+        files.insert(files.end(), inside.begin(), inside.end());
+      } else {
+        files.push_back(p);
+      }
+    }
+    const std::size_t before = s.views.size();
+    for (const auto& f : files) {
+      try {
+        s.addImage(std::make_shared<const Image>(readImage(f)), fs::path(f).filename().string());
+      } catch (const ImageError& e) {
+        s.errors.push_back(e.what());
+      } catch (const CalibrationError& e) {
+        s.errors.push_back(f + ": " + e.what());
+      }
+    }
+    s.status = "added " + std::to_string(s.views.size() - before) + " of " +
+               std::to_string(files.size()) + " images";
+    s.recalibrate();
+  });
+}
+
+void CalibrationSession::dropView(std::size_t index) {
+  post([index](State& s) {
+    if (index >= s.views.size())
+      return;
+    s.status = "dropped " + s.views[index].label;
+    s.views.erase(s.views.begin() + static_cast<std::ptrdiff_t>(index));
+    s.show(std::min<int>(static_cast<int>(index), static_cast<int>(s.views.size()) - 1));
+    s.recalibrate();
+  });
+}
+
+void CalibrationSession::selectView(std::size_t index) {
+  post([index](State& s) { s.show(static_cast<int>(index)); });
+}
+
+void CalibrationSession::clear() {
+  post([](State& s) {
+    s.views.clear();
+    s.show(-1);
+    s.status = "no views yet";
+    s.recalibrate();
+  });
+}
+
+void CalibrationSession::setBoard(const Board& board) {
+  post([board](State& s) {
+    try {
+      validateBoard(board);
+    } catch (const CalibrationError& e) {
+      s.errors.push_back(e.what());
+      return;
+    }
+    s.board = board;
+    std::vector<CalibrationView> kept;
+    for (auto& v : s.views) {
+      v.detection = detectBoard(*v.image, board);
+      if (!v.detection.found) {
+        s.errors.push_back(v.label + ": no " + std::to_string(board.width) + "x" +
+                           std::to_string(board.height) + " board found (view dropped)");
+        continue;
+      }
+      v.metrics = viewMetrics(v.detection, board);
+      kept.push_back(std::move(v));
+    }
+    s.views = std::move(kept);
+    s.previous = {};
+    s.show(s.views.empty() ? -1 : 0);
+    s.status = "board " + std::to_string(board.width) + "x" + std::to_string(board.height);
+    s.recalibrate();
+  });
+}
+
+void CalibrationSession::setFlags(const CalibrationFlags& flags) {
+  post([flags](State& s) {
+    s.flags = flags;
+    s.status = "flags: " + (flags.names().empty() ? std::string("none") : flags.names());
+    s.recalibrate();
+  });
+}
+
+void CalibrationSession::setStillRule(const StillRule& rule) {
+  post([rule](State& s) { s.still = rule; });
+}
+
+void CalibrationSession::openCamera(const std::string& source) {
+  post([source](State& s) {
+    auto cam = std::make_unique<cv::VideoCapture>();
+    const bool index = !source.empty() && source.size() < 4 &&
+                       std::all_of(source.begin(), source.end(),
+                                   [](unsigned char c) { return std::isdigit(c) != 0; });
+    try {
+      if (index)
+        cam->open(std::stoi(source));
+      else
+        cam->open(source);
+    } catch (const cv::Exception& e) {
+      s.errors.push_back("camera '" + source + "': " + e.err);
+      return;
+    }
+    if (!cam->isOpened()) {
+      s.errors.push_back("camera '" + source +
+                         "': cannot open it (no such device, file or "
+                         "stream)");
+      return;
+    }
+    s.camera = std::move(cam);
+    s.cameraSource = source;
+    s.framesRead = 0;
+    s.stillFrames = 0;
+    s.previous = {};
+    s.status = "live: camera '" + source + "' open";
+  });
+}
+
+void CalibrationSession::closeCamera() {
+  post([](State& s) {
+    if (s.camera)
+      s.status = "camera '" + s.cameraSource + "' closed";
+    s.camera.reset();
+  });
+}
+
+}  // namespace cubeplan::testbed
