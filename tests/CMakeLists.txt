@@ -145,7 +145,7 @@ function(cubeplan_add_qt_test name)
 endfunction()
 
 # Each widgets sub-room registers its suites in tests/widgets/<room>/CMakeLists.txt.
-foreach(room plots view editor planning app)
+foreach(room plots view editor planning app testbed)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/widgets/${room}/CMakeLists.txt)
     add_subdirectory(widgets/${room})
   endif()

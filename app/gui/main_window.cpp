@@ -53,6 +53,7 @@
 #include "widgets/planning/playback_bar.hpp"
 #include "widgets/planning/results_panel.hpp"
 #include "widgets/plots/chart_render.hpp"
+#include "widgets/testbed/calibration_panel.hpp"
 #include "widgets/view/scene_view.hpp"
 
 namespace cubeplan::app {
@@ -342,6 +343,26 @@ void MainWindow::createMenus() {
   QMenu* plan = menuBar()->addMenu(tr("&Plan"));
   plan->addAction(planAction_);
   plan->addAction(stopAction_);
+
+  // Testbed: the camera calibration window, made on first use (its worker starts then).
+  QMenu* testbed = menuBar()->addMenu(tr("&Testbed"));
+  testbed->setObjectName("menuTestbed");
+  QAction* calibration = testbed->addAction(tr("Camera &Calibration…"));
+  calibration->setObjectName("actionCameraCalibration");
+  calibration->setStatusTip(
+      tr("Calibrate a camera from chessboard or circles-grid views (files or a live camera)"));
+  connect(calibration, &QAction::triggered, this, [this] {
+    auto* panel = findChild<widgets::CalibrationPanel*>("calibrationPanel");
+    if (!panel) {
+      panel = new widgets::CalibrationPanel(this);
+      panel->setObjectName("calibrationPanel");
+      panel->setWindowFlag(Qt::Window);
+      panel->resize(1200, 900);
+    }
+    panel->show();
+    panel->raise();
+    panel->activateWindow();
+  });
 
   QMenu* help = menuBar()->addMenu(tr("&Help"));
   help->addAction(aboutAction_);

@@ -41,7 +41,8 @@ class Autosave;
 /// Open Recent, Examples, Save, Save As…, Import Mesh…, Export ▸ commands / trajectory
 /// (as cubeplan-cli writes them) / view and window screenshots, Quit), Edit (Undo, Redo,
 /// Add Box, Add Sphere, Delete), View (Fit to Scene, Top/Front/Side/Iso, the docks), Plan
-/// (Plan, Stop), Help (About); a toolbar with the common actions.
+/// (Plan, Stop), Testbed (Camera Calibration…: a window of its own), Help (About); a
+/// toolbar with the common actions.
 ///
 /// Planning runs on PlannerRunner's worker thread; the window only reacts to its signals.
 /// Errors (a file that does not load, a failed export) are shown in a message box that says
@@ -53,7 +54,8 @@ class Autosave;
 /// actionImportMesh, actionExportCommands, actionExportTrajectory, actionExportView,
 /// actionExportWindow, actionQuit, actionUndo, actionRedo, actionAddBox, actionAddSphere,
 /// actionDelete, actionFit, actionViewTop, actionViewFront, actionViewSide, actionViewIso,
-/// actionPlan, actionStop, actionAbout, and actionExample_<name> per built-in scenario.
+/// actionPlan, actionStop, actionCameraCalibration, actionAbout, and actionExample_<name>
+/// per built-in scenario.
 class MainWindow : public QMainWindow {
   Q_OBJECT
 

@@ -132,6 +132,10 @@ void TestMainWindow::opensWithDocksAndMenus() {
   QVERIFY(!action(&w, "actionStop")->isEnabled());
   QVERIFY(!action(&w, "actionExportCommands")->isEnabled());  // no plan yet
   QVERIFY(w.sceneView()->renderError().isEmpty());
+  // Testbed > Camera Calibration… opens the calibration panel as a window of its own.
+  action(&w, "actionCameraCalibration")->trigger();
+  auto* calibration = w.findChild<QWidget*>("calibrationPanel");
+  QVERIFY(calibration != nullptr && calibration->isWindow() && calibration->isVisible());
 }
 
 void TestMainWindow::examplesViaTheMenu() {

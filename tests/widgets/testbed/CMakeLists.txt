@@ -1,0 +1,5 @@
+# Testbed widgets on the offscreen platform.
+if(TARGET cubeplan_widgets_testbed)
+  cubeplan_add_qt_test(testbed_calibration_panel SOURCES test_calibration_panel.cpp
+                       LIBS cubeplan_widgets_testbed)
+endif()
