@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "testbed/camera_file.hpp"
 
@@ -256,4 +257,43 @@ TEST(Calibration, UndistortKeepsSize) {
   EXPECT_EQ(u.width, img.width);
   EXPECT_EQ(u.height, img.height);
   EXPECT_NE(u.pixels, img.pixels);
+}
+
+// An asymmetric circles grid drawn on an image is found, in OpenCV's order, and its
+// points follow the board's layout (one scale, one offset).
+TEST(Calibration, DetectsAnAsymmetricCirclesGrid) {
+  const tb::Board b{tb::BoardKind::AsymmetricCircles, 4, 11, 0.02};
+  cv::Mat img(480, 640, CV_8UC1, cv::Scalar(255));
+  const double scale = 1000.0;  // px per m
+  const cv::Point2d origin(150.0, 40.0);
+  for (const auto& p : b.objectPoints())
+    cv::circle(img,
+               cv::Point(static_cast<int>(origin.x + scale * p.x()),
+                         static_cast<int>(origin.y + scale * p.y())),
+               7, cv::Scalar(0), cv::FILLED, cv::LINE_AA);
+  tb::Image image;
+  image.width = img.cols;
+  image.height = img.rows;
+  image.pixels.assign(img.datastart, img.dataend);
+  const tb::Detection d = tb::detectBoard(image, b);
+  ASSERT_TRUE(d.found);
+  ASSERT_EQ(d.points.size(), 44u);
+  // Every detected point is the image of some object point, one to one.
+  std::vector<bool> used(44, false);
+  for (const auto& q : d.points) {
+    int best = -1;
+    double bestDist = 1e9;
+    const auto obj = b.objectPoints();
+    for (std::size_t k = 0; k < obj.size(); ++k) {
+      const double dist = std::hypot(q.x() - (origin.x + scale * obj[k].x()),
+                                     q.y() - (origin.y + scale * obj[k].y()));
+      if (dist < bestDist) {
+        bestDist = dist;
+        best = static_cast<int>(k);
+      }
+    }
+    EXPECT_LT(bestDist, 1.0);
+    EXPECT_FALSE(used[static_cast<std::size_t>(best)]);
+    used[static_cast<std::size_t>(best)] = true;
+  }
 }
