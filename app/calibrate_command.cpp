@@ -161,6 +161,9 @@ int calibrate(const std::vector<std::string>& args) {
   int width = 0, height = 0;
   for (const auto& f : files) {
     tb::Image image;
+    std::error_code missing;
+    if (!fs::exists(f, missing))
+      throw InvalidInput{f + ": missing (no such file)"};
     try {
       image = tb::readImage(f);
     } catch (const tb::ImageError& e) {

@@ -317,6 +317,11 @@ void CalibrationSession::addFiles(std::vector<std::string> paths) {
     }
     const std::size_t before = s.views.size();
     for (const auto& f : files) {
+      std::error_code missing;
+      if (!fs::exists(f, missing)) {
+        s.errors.push_back(f + ": missing (no such file)");
+        continue;
+      }
       try {
         s.addImage(std::make_shared<const Image>(readImage(f)), fs::path(f).filename().string());
       } catch (const ImageError& e) {

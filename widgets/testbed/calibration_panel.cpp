@@ -449,6 +449,30 @@ void CalibrationPanel::showErrors(const std::vector<std::string>& errors) {
   box->open();
 }
 
+void CalibrationPanel::fillTable(const tb::CalibrationSnapshot& s) {
+  table_->setRowCount(static_cast<int>(s.views.size()));
+  const std::size_t worst = s.result ? s.result->worstView() : s.views.size();
+  for (std::size_t i = 0; i < s.views.size(); ++i) {
+    const auto& v = s.views[i];
+    const int row = static_cast<int>(i);
+    auto set = [&](int col, const QString& text) {
+      auto* item = new QTableWidgetItem(text);
+      if (i == worst)
+        item->setForeground(QColor(200, 0, 0));
+      table_->setItem(row, col, item);
+    };
+    set(0, QString::fromStdString(v.label) + (i == worst ? tr(" (worst)") : QString()));
+    set(1, s.result && i < s.result->perViewRms.size()
+               ? QString::number(s.result->perViewRms[i], 'f', 3)
+               : QStringLiteral("–"));
+    set(2, QString::number(v.metrics.x, 'f', 2));
+    set(3, QString::number(v.metrics.y, 'f', 2));
+    set(4, QString::number(v.metrics.size, 'f', 2));
+    set(5, QString::number(v.metrics.skew, 'f', 2));
+    set(6, i < s.ros.kept.size() && s.ros.kept[i] ? tr("yes") : tr("no (L1 ≤ 0.2)"));
+  }
+}
+
 void CalibrationPanel::refresh() {
   const auto s = session_->snapshot();
   if (!s || (shown_ && shown_->serial == s->serial))
@@ -485,28 +509,18 @@ void CalibrationPanel::refresh() {
     bars_[i]->setStyleSheet(barStyle(s->ros.bars[i]));
   }
 
-  // The views.
+  // The views (the list is rebuilt only when they or their RMS changed, not for every
+  // live frame).
   const QSignalBlocker block(table_);
-  table_->setRowCount(static_cast<int>(s->views.size()));
-  const std::size_t worst = s->result ? s->result->worstView() : s->views.size();
-  for (std::size_t i = 0; i < s->views.size(); ++i) {
-    const auto& v = s->views[i];
-    const int row = static_cast<int>(i);
-    auto set = [&](int col, const QString& text) {
-      auto* item = new QTableWidgetItem(text);
-      if (i == worst)
-        item->setForeground(QColor(200, 0, 0));
-      table_->setItem(row, col, item);
-    };
-    set(0, QString::fromStdString(v.label) + (i == worst ? tr(" (worst)") : QString()));
-    set(1, s->result && i < s->result->perViewRms.size()
-               ? QString::number(s->result->perViewRms[i], 'f', 3)
-               : QStringLiteral("–"));
-    set(2, QString::number(v.metrics.x, 'f', 2));
-    set(3, QString::number(v.metrics.y, 'f', 2));
-    set(4, QString::number(v.metrics.size, 'f', 2));
-    set(5, QString::number(v.metrics.skew, 'f', 2));
-    set(6, i < s->ros.kept.size() && s->ros.kept[i] ? tr("yes") : tr("no (L1 ≤ 0.2)"));
+  const QString key =
+      QStringLiteral("%1/%2/%3/%4")
+          .arg(s->views.size())
+          .arg(s->result ? s->result->rms : -1.0, 0, 'g', 17)
+          .arg(s->views.empty() ? QString() : QString::fromStdString(s->views.back().label))
+          .arg(s->views.empty() ? QString() : QString::fromStdString(s->views.front().label));
+  if (key != tableKey_) {
+    tableKey_ = key;
+    fillTable(*s);
   }
   if (s->selectedView >= 0 && s->selectedView < table_->rowCount())
     table_->selectRow(s->selectedView);

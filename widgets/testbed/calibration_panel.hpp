@@ -101,6 +101,7 @@ class CalibrationPanel : public QWidget {
   void applyFlags();
   void toggleCamera();
   void refresh();
+  void fillTable(const testbed::CalibrationSnapshot& s);
   void showErrors(const std::vector<std::string>& errors);
   void chooseFiles();
   void chooseFolder();
@@ -125,6 +126,7 @@ class CalibrationPanel : public QWidget {
   QTableWidget* table_;
   QTextBrowser* results_;
   QString intrinsicsText_, interactiveText_, rosText_;
+  QString tableKey_;
   QLabel* status_;
 
   std::shared_ptr<const testbed::CalibrationSnapshot> shown_;
