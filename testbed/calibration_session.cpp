@@ -78,6 +78,7 @@ struct CalibrationSession::State {
   std::string status = "no views yet";
   std::vector<std::string> errors;
   std::uint64_t serial = 0;
+  std::stop_token stop;  // the worker's: long commands stop between images
 
   void undistortCurrent() {
     currentUndistorted.reset();
@@ -262,6 +263,7 @@ void CalibrationSession::post(Command command) {
 
 void CalibrationSession::run(std::stop_token stop) {
   State& s = *state_;
+  s.stop = stop;
   while (!stop.stop_requested()) {
     Command command;
     {
@@ -317,6 +319,8 @@ void CalibrationSession::addFiles(std::vector<std::string> paths) {
     }
     const std::size_t before = s.views.size();
     for (const auto& f : files) {
+      if (s.stop.stop_requested())
+        return;
       std::error_code missing;
       if (!fs::exists(f, missing)) {
         s.errors.push_back(f + ": missing (no such file)");
@@ -371,6 +375,8 @@ void CalibrationSession::setBoard(const Board& board) {
     s.board = board;
     std::vector<CalibrationView> kept;
     for (auto& v : s.views) {
+      if (s.stop.stop_requested())
+        return;
       v.detection = detectBoard(*v.image, board);
       if (!v.detection.found) {
         s.errors.push_back(v.label + ": no " + std::to_string(board.width) + "x" +

@@ -29,10 +29,9 @@
 /// Thread safety: every member function may be called from any thread and returns at
 /// once (commands are queued and run in order on the worker). snapshot() returns the
 /// latest snapshot; `onSnapshot`, called on the worker after each one is published, must
-/// be cheap and must not call back into the session's command functions' waiting paths
-/// (posting an event to a GUI thread is the intended use). The destructor stops the
-/// worker (a calibration under way finishes first, about a second for 13 views) and
-/// joins it; no callback runs after it returns.
+/// be cheap (posting an event to a GUI thread is the intended use). The destructor stops
+/// the worker (between two images; a calibration under way finishes first, about a
+/// second for 13 views) and joins it; no callback runs after it returns.
 namespace cubeplan::testbed {
 
 struct CalibrationView {
