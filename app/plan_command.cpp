@@ -197,6 +197,53 @@ planner::CcsdsMetadata ccsdsMetadata(const scene::Scenario& s, const std::string
   return m;
 }
 
+// The paper's figures for a built-in scenario that reproduces one of its examples.
+struct PaperFigures {
+  const char* scenario;          ///< the built-in scenario
+  const char* example;           ///< the paper's example, for the printout
+  double deltaV;                 ///< m/s
+  double angularMomentumChange;  ///< N m s; NaN when the paper gives none
+};
+constexpr PaperFigures kPaperFigures[] = {
+    {"reconfiguration-acsz", "ACS+Z reconfiguration, N = 1000", 0.089, 0.035},
+    {"crater-acsz", "ACS+Z crater sampling, 10 iterations", 0.126, 0.051},
+    {"crater-t10", "T10 crater sampling, iteration 6", 0.86,
+     std::numeric_limits<double>::quiet_NaN()},
+};
+
+// The scenario as JSON without what does not change the problem (name, description,
+// and the optimizer's seed, threads, samples and iterations, which the command line
+// may override), mesh paths resolved.
+nlohmann::ordered_json problemIdentity(scene::Scenario s) {
+  s.name.clear();
+  s.description.clear();
+  s.planner.seed = 0;
+  s.planner.threads = 0;
+  s.planner.samples = 2;
+  s.planner.iterations = 1;
+  for (scene::ObstacleSpec& o : s.obstacles) {
+    o.mesh = o.meshResolved;
+  }
+  return scene::toJsonValue(s);
+}
+
+// The paper's figures when `s` is the paper's example (the built-in scenario of that
+// name, changed at most in the settings problemIdentity ignores); else null.
+const PaperFigures* paperFiguresFor(const scene::Scenario& s) {
+  for (const PaperFigures& f : kPaperFigures) {
+    if (s.name != f.scenario) {
+      continue;
+    }
+    try {
+      const scene::LoadResult builtin = scene::loadBuiltinScenario(f.scenario);
+      return problemIdentity(builtin.scenario) == problemIdentity(s) ? &f : nullptr;
+    } catch (const std::exception&) {
+      return nullptr;  // no resources: nothing to compare with
+    }
+  }
+  return nullptr;
+}
+
 }  // namespace
 
 int runList() {
@@ -217,6 +264,7 @@ int runValidate(const std::string& path) {
     std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
   sp.problem.validate();
+  scene::checkStartAndGoal(r.scenario, sp);
   std::printf("%s: valid (%zu obstacles, %s, %s environment)\n", path.c_str(),
               r.scenario.obstacles.size(), sp.problem.layout.name().c_str(),
               sp.problem.environment.modelName());
@@ -355,6 +403,10 @@ int runPlan(const PlanOptions& o) {
     std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
 
+  // Refuse a start or goal inside an obstacle before the iteration table starts.
+  sp.problem.validate();
+  scene::checkStartAndGoal(s, sp);
+
   char horizon[96];
   if (sp.problem.freeHorizon) {
     std::snprintf(horizon, sizeof horizon, "T free in [%g, %g] s (guess %g s)",
@@ -407,8 +459,19 @@ int runPlan(const PlanOptions& o) {
 
   std::printf("\n%s after %zu iterations: cost %.6g\n", planner::toString(plan.status),
               plan.iterations.size(), plan.cost);
-  std::printf("  delta-V %.4f m/s (paper, ACS+Z reconfiguration: 0.089)\n", m.deltaV);
-  std::printf("  angular momentum change %.4f N m s (paper: 0.035)\n", m.angularMomentumChange);
+  if (const PaperFigures* paper = paperFiguresFor(s)) {
+    std::printf("  delta-V %.4f m/s (the paper, %s: %.3g)\n", m.deltaV, paper->example,
+                paper->deltaV);
+    if (std::isfinite(paper->angularMomentumChange)) {
+      std::printf("  angular momentum change %.4f N m s (the paper: %.3g)\n",
+                  m.angularMomentumChange, paper->angularMomentumChange);
+    } else {
+      std::printf("  angular momentum change %.4f N m s\n", m.angularMomentumChange);
+    }
+  } else {
+    std::printf("  delta-V %.4f m/s\n", m.deltaV);
+    std::printf("  angular momentum change %.4f N m s\n", m.angularMomentumChange);
+  }
   std::printf("  fuel %.4f N s, duration %.1f s, min clearance %.3f m, peak rate %.3f rad/s\n",
               m.fuel, m.duration, plan.minClearance, m.peakRate);
   std::printf("wrote %s/{%s}\n", o.outDir.c_str(), written.c_str());
@@ -435,6 +498,30 @@ std::string readText(const std::filesystem::path& path) {
   return s.str();
 }
 
+// Refuses a plan folder whose plan.json (`plan`, read from `file`) does not hold a
+// planned motion: after exit 5 or 6 of `plan` the files hold the least-violating or the
+// interrupted sample, which may collide or violate a bound.
+void requirePlanned(const nlohmann::json& plan, const std::filesystem::path& file) {
+  const std::string status = plan.contains("status") && plan["status"].is_string()
+                                 ? plan["status"].get<std::string>()
+                                 : std::string("(missing)");
+  if (status == planner::toString(planner::PlanStatus::Planned)) {
+    return;
+  }
+  std::string why = "this folder holds no plan that meets every constraint";
+  if (status == planner::toString(planner::PlanStatus::NoFeasiblePlan)) {
+    why =
+        "no feasible plan was found: the files hold the least-violating sample, which may "
+        "collide or break a bound";
+  } else if (status == planner::toString(planner::PlanStatus::Cancelled)) {
+    why =
+        "planning was cancelled: the files hold the best sample so far, which may not meet "
+        "every constraint";
+  }
+  throw planner::InvalidInput(file.string() + ": status",
+                              "is '" + status + "', not 'planned': " + why);
+}
+
 }  // namespace
 
 int runReplay(const std::string& dir) {
@@ -443,6 +530,7 @@ int runReplay(const std::string& dir) {
   if (plan.is_discarded() || !plan.contains("scenario")) {
     throw planner::InvalidInput((d / "plan.json").string(), "is not a CubePlan plan file");
   }
+  requirePlanned(plan, d / "plan.json");
   const scene::LoadResult loaded =
       scene::parseScenario(plan["scenario"].dump(), (d / "plan.json").string(), d.string());
   const scene::Scenario& s = loaded.scenario;
@@ -492,6 +580,7 @@ int runCheck(const std::string& dir) {
   if (plan.is_discarded() || !plan.contains("scenario")) {
     throw planner::InvalidInput((d / "plan.json").string(), "is not a CubePlan plan file");
   }
+  requirePlanned(plan, d / "plan.json");
   const scene::LoadResult loaded =
       scene::parseScenario(plan["scenario"].dump(), (d / "plan.json").string(), d.string());
   const planner::CcsdsFrame frame = planner::ccsdsFrameFor(loaded.scenario.environment.model);
@@ -534,9 +623,12 @@ int runCheck(const std::string& dir) {
                        std::to_string(aem.t.size()));
   }
   double dt = 0, dx = 0, dv = 0, dR = 0, dw = 0;
+  double xMax = 0, vMax = 0;  // the largest |position| and |velocity| in trajectory.csv
   const std::size_t n = std::min({rows.size(), oem.t.size(), aem.t.size()});
   for (std::size_t k = 0; k < n; ++k) {
     const std::array<double, 14>& r = rows[k];
+    xMax = std::max(xMax, Eigen::Vector3d(r[1], r[2], r[3]).norm());
+    vMax = std::max(vMax, Eigen::Vector3d(r[4], r[5], r[6]).norm());
     const Eigen::Matrix3d R =
         planner::so3::fromQuaternion(Eigen::Quaterniond(r[7], r[8], r[9], r[10]));
     dt = std::max({dt, std::abs(oem.t[k] - r[0]), std::abs(aem.t[k] - r[0])});
@@ -545,8 +637,11 @@ int runCheck(const std::string& dir) {
     dR = std::max(dR, planner::so3::angleBetween(aem.attitude[k], R));
     dw = std::max(dw, (aem.rate[k] - Eigen::Vector3d(r[11], r[12], r[13])).norm());
   }
-  // trajectory.csv holds 12 significant digits and the CCSDS time tags microseconds.
-  if (dt > 1e-6 || dx > 1e-9 || dv > 1e-9 || dR > 1e-9 || dw > 1e-9) {
+  // trajectory.csv holds every value exactly (shortest round trip), the OEM and AEM 16
+  // significant digits (km, km/s) and the CCSDS time tags microseconds: positions and
+  // velocities agree to 1e-9 plus 1e-13 of the largest magnitude (4 km from the origin:
+  // 4e-10 m, about 400 times the OEM's last digit).
+  if (dt > 1e-6 || dx > 1e-9 + 1e-13 * xMax || dv > 1e-9 + 1e-13 * vMax || dR > 1e-9 || dw > 1e-9) {
     problems.push_back("values differ from trajectory.csv");
   }
   std::printf(

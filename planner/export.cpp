@@ -1,6 +1,7 @@
 #include "planner/export.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -12,10 +13,12 @@ namespace cubeplan::planner {
 
 namespace {
 
+// The shortest text that reads back as exactly v (std::to_chars): the files carry the
+// computed values to the last bit, at any distance from the origin.
 void appendNumber(std::string& out, double v) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.12g", v);
-  out += buf;
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
 }
 
 }  // namespace

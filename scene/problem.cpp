@@ -1,6 +1,8 @@
 #include "scene/problem.hpp"
 
 #include <algorithm>
+#include <cstdio>
+#include <optional>
 #include <string>
 
 #include "planner/errors.hpp"
@@ -63,6 +65,62 @@ ScenarioProblem makePlanningProblem(const Scenario& s) {
     p.collision = out.world;
   }
   return out;
+}
+
+namespace {
+
+std::string metres(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g m", v);
+  return buf;
+}
+
+// The problem of the vehicle at pose (R, x), or nothing when it is clear.
+std::optional<std::string> poseProblem(const CollisionWorld& world, const Eigen::Matrix3d& R,
+                                       const Eigen::Vector3d& x, double clearance,
+                                       const char* where) {
+  const CollisionWorld::Nearest n = world.nearestObstacle(R, x);
+  if (n.name.empty() || n.clearance >= clearance) {
+    return std::nullopt;
+  }
+  if (n.clearance < 0.0) {
+    return std::string("the vehicle at the ") + where + " intersects obstacle '" + n.name +
+           "' by " + metres(-n.clearance);
+  }
+  return std::string("the vehicle at the ") + where + " is " + metres(n.clearance) +
+         " from obstacle '" + n.name + "', closer than constraints.clearance (" +
+         metres(clearance) + ")";
+}
+
+}  // namespace
+
+std::vector<ScenarioError> startGoalProblems(const Scenario& s, const ScenarioProblem& sp) {
+  std::vector<ScenarioError> out;
+  if (!sp.world) {
+    return out;
+  }
+  const planner::PlanningProblem& p = sp.problem;
+  const double clearance = p.constraints.clearance;
+  if (auto problem =
+          poseProblem(*sp.world, p.boundary.start.R, p.boundary.start.x, clearance, "start")) {
+    out.emplace_back(s.sourcePath, "start.position", *problem);
+  }
+  // The attitude planner::plan checks at the goal: burn–coast keeps the start attitude;
+  // otherwise boundary.goalAttitude (the start attitude when the goal's is free).
+  const Eigen::Matrix3d goalR = p.layout.mode() == planner::ActuationMode::Underactuated
+                                    ? p.boundary.start.R
+                                    : p.boundary.goalAttitude;
+  if (auto problem = poseProblem(*sp.world, goalR, p.boundary.goalPosition, clearance, "goal")) {
+    out.emplace_back(s.sourcePath, "goal.position", *problem + ": the goal is unreachable");
+  }
+  return out;
+}
+
+void checkStartAndGoal(const Scenario& s, const ScenarioProblem& sp) {
+  const std::vector<ScenarioError> problems = startGoalProblems(s, sp);
+  if (!problems.empty()) {
+    throw problems.front();
+  }
 }
 
 }  // namespace cubeplan::scene

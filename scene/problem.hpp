@@ -24,4 +24,17 @@ struct ScenarioProblem {
 /// obstacles[i].mesh).
 ScenarioProblem makePlanningProblem(const Scenario& scenario);
 
+/// The start and goal poses the planner would refuse (planner::checkStartAndGoal's rule:
+/// the vehicle at the start pose, or at the goal position with the attitude the planner
+/// uses there, intersects an obstacle or is closer to one than constraints.clearance),
+/// each as a ScenarioError (file = scenario.sourcePath, field "start.position" or
+/// "goal.position") whose problem names the nearest obstacle and the depth or distance,
+/// e.g. "the vehicle at the goal intersects obstacle 'ball' by 0.27 m: the goal is
+/// unreachable". Empty when both are clear or there are no obstacles. `sp` must be
+/// makePlanningProblem(scenario).
+std::vector<ScenarioError> startGoalProblems(const Scenario& scenario, const ScenarioProblem& sp);
+
+/// Throws the first of startGoalProblems(scenario, sp), if any.
+void checkStartAndGoal(const Scenario& scenario, const ScenarioProblem& sp);
+
 }  // namespace cubeplan::scene

@@ -64,7 +64,7 @@ cli_case(nan_value "nan-mass.json: vehicle.mass: expected a number, found string
          plan ${bad}/nan-mass.json --out ${out}/x)
 cli_case(corrupt_mesh "corrupt-mesh.json: obstacles\\[0\\].mesh: .*Spider_binary_truncated.stl"
          plan ${bad}/corrupt-mesh.json --out ${out}/x)
-cli_case(start_inside_obstacle "start.position: the vehicle at the start intersects an obstacle"
+cli_case(start_inside_obstacle "start-inside.json: start.position: the vehicle at the start intersects obstacle 'block' by 0.25 m"
          plan ${bad}/start-inside.json --out ${out}/x)
 cli_case(unreachable_goal "goal.position: .*the goal is unreachable"
          plan ${bad}/goal-inside.json --out ${out}/x)
@@ -102,9 +102,9 @@ foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 reconfig
                        PASS_REGULAR_EXPRESSION "exports agree")
 endforeach()
 add_test(NAME cli.ccsds_epoch.plan COMMAND cubeplan-cli plan reconfiguration-t10
-         --out ${out}/epoch --samples 100 --iterations 2 --rate 2 --epoch 2024-02-29T23:59:00)
+         --out ${out}/epoch --samples 200 --iterations 4 --rate 2 --epoch 2024-02-29T23:59:00)
 set_tests_properties(cli.ccsds_epoch.plan PROPERTIES FIXTURES_SETUP plan-epoch
-                     PASS_REGULAR_EXPRESSION "wrote")
+                     PASS_REGULAR_EXPRESSION "planned after.*wrote")
 add_test(NAME cli.ccsds_epoch.check COMMAND cubeplan-cli check ${out}/epoch)
 set_tests_properties(cli.ccsds_epoch.check PROPERTIES FIXTURES_REQUIRED plan-epoch
                      PASS_REGULAR_EXPRESSION
@@ -181,3 +181,60 @@ cli_case(plots.help_documents_no_plots "--no-plots.*bench --study" --help)
 cli_case(plots.study_bad_samples_list "invalid input: --samples-list: .*'x'"
          bench --study --samples-list 30,x --out ${out}/x)
 cli_exit(plots.bench_study_option_needs_study 2 bench --placements 2)
+
+# usability (issue 12): the command line a new user meets.
+# validate runs plan's start/goal check (exit 3), naming the file, the obstacle and the
+# depth, for a sphere, a box and a mesh.
+cli_case(validate_goal_inside
+         "goal-inside.json: goal.position: the vehicle at the goal intersects obstacle 'ball' by 0\\.[0-9]+ m: the goal is unreachable"
+         validate ${bad}/goal-inside.json)
+cli_exit(validate_goal_inside 3 validate ${bad}/goal-inside.json)
+cli_exit(validate_start_inside 3 validate ${bad}/start-inside.json)
+cli_case(validate_goal_inside_mesh
+         "goal-inside-mesh.json: goal.position: the vehicle at the goal intersects obstacle 'crater' by"
+         validate ${bad}/goal-inside-mesh.json)
+cli_exit(validate_goal_inside_mesh 3 validate ${bad}/goal-inside-mesh.json)
+# plan refuses before the iteration table starts.
+cli_case(plan_goal_inside_names_file_obstacle_depth
+         "goal-inside.json: goal.position: the vehicle at the goal intersects obstacle 'ball' by"
+         plan ${bad}/goal-inside.json --out ${out}/x)
+set_tests_properties(cli.plan_goal_inside_names_file_obstacle_depth PROPERTIES
+                     FAIL_REGULAR_EXPRESSION "best cost")
+# check at real scale: a plan 4 km from the origin.
+add_test(NAME cli.far_from_origin.plan
+         COMMAND cubeplan-cli plan ${bad}/far-from-origin.json --out ${out}/far --no-plots)
+set_tests_properties(cli.far_from_origin.plan PROPERTIES FIXTURES_SETUP plan-far
+                     PASS_REGULAR_EXPRESSION "planned after")
+add_test(NAME cli.far_from_origin.check COMMAND cubeplan-cli check ${out}/far)
+set_tests_properties(cli.far_from_origin.check PROPERTIES FIXTURES_REQUIRED plan-far
+                     PASS_REGULAR_EXPRESSION "exports agree")
+add_test(NAME cli.far_from_origin.replay COMMAND cubeplan-cli replay ${out}/far)
+set_tests_properties(cli.far_from_origin.replay PROPERTIES FIXTURES_REQUIRED plan-far
+                     PASS_REGULAR_EXPRESSION "goal reached")
+# replay and check refuse a folder whose plan.json status is not "planned" (exit 5 of
+# plan: a speed bound no 1 m move in 120 s can keep).
+add_test(NAME cli.infeasible.plan
+         COMMAND ${CMAKE_COMMAND} -DCMD=$<TARGET_FILE:cubeplan-cli> -DEXPECT=5
+                 "-DARGS=plan;${bad}/infeasible.json;--out;${out}/infeasible;--no-plots"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+set_tests_properties(cli.infeasible.plan PROPERTIES FIXTURES_SETUP plan-infeasible)
+foreach(command replay check)
+  add_test(NAME cli.infeasible.${command} COMMAND cubeplan-cli ${command} ${out}/infeasible)
+  set_tests_properties(cli.infeasible.${command} PROPERTIES FIXTURES_REQUIRED plan-infeasible
+                       PASS_REGULAR_EXPRESSION "plan.json: status: is 'no_feasible_plan', not 'planned'"
+                       FAIL_REGULAR_EXPRESSION "goal reached|exports agree")
+  add_test(NAME cli.infeasible.${command}.exit_code
+           COMMAND ${CMAKE_COMMAND} -DCMD=$<TARGET_FILE:cubeplan-cli> -DEXPECT=3
+                   "-DARGS=${command};${out}/infeasible"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+  set_tests_properties(cli.infeasible.${command}.exit_code PROPERTIES
+                       FIXTURES_REQUIRED plan-infeasible)
+endforeach()
+# The paper's figures only beside the paper's examples.
+cli_case(paper_figures_for_the_paper_example "delta-V .* \\(the paper, ACS\\+Z reconfiguration"
+         plan reconfiguration-acsz --out ${out}/paper --samples 100 --iterations 2 --no-plots)
+add_test(NAME cli.no_paper_figures_for_t10
+         COMMAND cubeplan-cli plan reconfiguration-t10 --out ${out}/t10-figures --samples 100
+                 --iterations 2 --no-plots)
+set_tests_properties(cli.no_paper_figures_for_t10 PROPERTIES
+                     PASS_REGULAR_EXPRESSION "delta-V" FAIL_REGULAR_EXPRESSION "paper")
