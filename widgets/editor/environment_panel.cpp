@@ -52,6 +52,7 @@ EnvironmentPanel::EnvironmentPanel(MissionDocument* document, QWidget* parent)
   // Dynamics.
   auto* dynamics = new QGroupBox(tr("Dynamics"), this);
   auto* df = new QFormLayout(dynamics);
+  df->setRowWrapPolicy(QFormLayout::WrapLongRows);  // fields below long labels in a narrow dock
   model_ = makeComboBox(dynamics);
   model_->setObjectName("model");
   model_->addItem(tr("Orbit (HCW)"));
@@ -86,6 +87,7 @@ EnvironmentPanel::EnvironmentPanel(MissionDocument* document, QWidget* parent)
   // Constraints.
   auto* limits = new QGroupBox(tr("Constraints"), this);
   auto* lf = new QFormLayout(limits);
+  lf->setRowWrapPolicy(QFormLayout::WrapLongRows);  // fields below long labels in a narrow dock
   auto* speedRow = new QHBoxLayout();
   limitSpeed_ = new QCheckBox(tr("at most"), limits);
   limitSpeed_->setObjectName("limitSpeed");
@@ -124,6 +126,7 @@ EnvironmentPanel::EnvironmentPanel(MissionDocument* document, QWidget* parent)
   // Cost.
   auto* costBox = new QGroupBox(tr("Cost"), this);
   auto* cf = new QFormLayout(costBox);
+  cf->setRowWrapPolicy(QFormLayout::WrapLongRows);  // fields below long labels in a narrow dock
   cost_ = makeComboBox(costBox);
   cost_->setObjectName("costModel");
   cost_->addItem(tr("Thrust + torque"));
@@ -208,6 +211,7 @@ EnvironmentPanel::ConeFields EnvironmentPanel::makeCone(const QString& title, co
                           : tr("Keep the body sensor axis within the cone around the axis: "
                                "cᵀ R e_c ≥ cos β"));
   auto* f = new QFormLayout(c.group);
+  f->setRowWrapPolicy(QFormLayout::WrapLongRows);  // fields below long labels in a narrow dock
   c.axis = new Vector3Edit(axisName, -1e3, 1e3, 4, QString(), c.group);
   c.axis->setSingleStep(0.1);
   c.axis->setToolTip(axisTip + tr(" (normalised)"));

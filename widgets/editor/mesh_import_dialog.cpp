@@ -1,5 +1,6 @@
 #include "widgets/editor/mesh_import_dialog.hpp"
 
+#include <Eigen/Geometry>
 #include <QComboBox>
 #include <QDialogButtonBox>
 #include <QDoubleSpinBox>
@@ -15,7 +16,9 @@
 #include <QThreadPool>
 #include <QVBoxLayout>
 #include <exception>
+#include <iterator>
 #include <memory>
+#include <numbers>
 
 #include "planner/errors.hpp"
 #include "scene/mesh.hpp"
@@ -32,6 +35,43 @@ struct Unit {
 };
 const Unit kUnits[] = {{"m", 1.0}, {"mm", 1e-3}, {"cm", 1e-2}, {"km", 1e3}};
 constexpr int kOtherUnit = 4;
+
+struct UpAxis {
+  const char* label;
+  int axis;  ///< 0..5: +x, −x, +y, −y, +z, −z of the file
+};
+const UpAxis kUpAxes[] = {
+    {QT_TRANSLATE_NOOP("cubeplan::widgets::MeshImportDialog", "+Z up (as the scene)"), 4},
+    {QT_TRANSLATE_NOOP("cubeplan::widgets::MeshImportDialog", "+Y up (glTF, many OBJ/FBX exports)"),
+     2},
+    {QT_TRANSLATE_NOOP("cubeplan::widgets::MeshImportDialog", "−Y up"), 3},
+    {QT_TRANSLATE_NOOP("cubeplan::widgets::MeshImportDialog", "+X up"), 0},
+    {QT_TRANSLATE_NOOP("cubeplan::widgets::MeshImportDialog", "−X up"), 1},
+    {QT_TRANSLATE_NOOP("cubeplan::widgets::MeshImportDialog", "−Z up"), 5},
+};
+
+}  // namespace
+
+Eigen::Matrix3d upAxisRotation(int axis) {
+  // A quarter or half turn that maps the file's axis to the scene's +z.
+  const double q = std::numbers::pi / 2;
+  switch (axis) {
+    case 0:
+      return Eigen::AngleAxisd(-q, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    case 1:
+      return Eigen::AngleAxisd(q, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    case 2:
+      return Eigen::AngleAxisd(q, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    case 3:
+      return Eigen::AngleAxisd(-q, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    case 5:
+      return Eigen::AngleAxisd(2 * q, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    default:
+      return Eigen::Matrix3d::Identity();
+  }
+}
+
+namespace {
 
 const char* const kSuffixes[] = {"obj", "stl", "ply", "off", "gltf", "glb", "3ds"};
 
@@ -117,8 +157,22 @@ MeshImportDialog::MeshImportDialog(QWidget* parent) : QDialog(parent) {
   position_ = new Vector3Edit("position", -1e7, 1e7, 4, QString(), this);
   position_->setSingleStep(0.01);
   form->addRow(tr("Position (m)"), position_);
+  upAxis_ = new QComboBox(this);
+  upAxis_->setObjectName("upAxis");
+  for (const UpAxis& u : kUpAxes) {
+    upAxis_->addItem(tr(u.label));
+  }
+  upAxis_->setToolTip(
+      tr("The file's axis that points up in the scene (+z): many tools "
+         "export Y-up models; choosing it sets the orientation below"));
+  form->addRow(tr("Up axis"), upAxis_);
   orientation_ = new OrientationEdit("orientation", this);
   form->addRow(tr("Orientation"), orientation_);
+  connect(upAxis_, &QComboBox::currentIndexChanged, this, [this](int i) {
+    if (i >= 0 && i < static_cast<int>(std::size(kUpAxes))) {
+      orientation_->setAttitude(upAxisRotation(kUpAxes[i].axis));
+    }
+  });
 
   previewLabel_ = new QLabel(tr("Choose a file."), this);
   previewLabel_->setObjectName("preview");

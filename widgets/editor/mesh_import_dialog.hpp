@@ -38,13 +38,20 @@ struct MeshPreview {
 /// runs it on a worker thread).
 MeshPreview previewMesh(const QString& path);
 
+/// The rotation (obstacle axes → frame axes) that turns the file's axis `axis` (0..5:
+/// +x, −x, +y, −y, +z, −z) to the scene's +z (identity for +z).
+Eigen::Matrix3d upAxisRotation(int axis);
+
 /// Adds a mesh obstacle: the file, its units (m, mm, km or a scale in metres per unit),
 /// its position and orientation. The file is imported on a worker thread for a preview
 /// (triangle and vertex count, extents in metres at the chosen scale, notes such as an
 /// open surface); a file the importer rejects shows scene::MeshError's message, and OK
 /// stays disabled, so nothing can be added from it.
 ///
-/// Object names: "file", "browse", "units", "scale", "position{X,Y,Z}", "orientation…",
+/// The up-axis choice ("upAxis": +Z, +Y, −Y, +X, −X, −Z) sets the orientation so that a
+/// model drawn Y-up stands upright in the scene's z-up frame.
+///
+/// Object names: "file", "browse", "units", "upAxis", "scale", "position{X,Y,Z}", "orientation…",
 /// "preview", "error", "buttons".
 class MeshImportDialog : public QDialog {
   Q_OBJECT
@@ -87,6 +94,7 @@ class MeshImportDialog : public QDialog {
 
   QLineEdit* file_ = nullptr;
   QComboBox* units_ = nullptr;
+  QComboBox* upAxis_ = nullptr;
   QDoubleSpinBox* scale_ = nullptr;
   Vector3Edit* position_ = nullptr;
   OrientationEdit* orientation_ = nullptr;

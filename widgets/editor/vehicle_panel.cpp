@@ -146,7 +146,7 @@ VehiclePanel::VehiclePanel(MissionDocument* document, QWidget* parent)
   actuators_ = new QTableWidget(0, 5, this);
   actuators_->setObjectName("actuators");
   actuators_->setHorizontalHeaderLabels(
-      {tr("Actuator"), tr("Position [m]"), tr("Direction"), tr("Command range"), tr("Min on")});
+      {tr("Actuator"), tr("Command range"), tr("Min on"), tr("Position [m]"), tr("Direction")});
   actuators_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
   actuators_->horizontalHeader()->setStretchLastSection(true);
   actuators_->verticalHeader()->hide();
@@ -303,12 +303,13 @@ void VehiclePanel::refresh() {
     row << QString::fromStdString(names[i]);
     if (i < nThrusters) {
       const planner::Thruster& t = layout->thrusters()[i];
-      row << vec(t.position) << vec(t.direction)
-          << tr("%1 … %2 N").arg(lo[i], 0, 'g', 4).arg(hi[i], 0, 'g', 4)
-          << (t.minThrust > 0.0 ? tr("%1 N").arg(t.minThrust, 0, 'g', 4) : tr("—"));
+      // The command range first after the name: it stays in view in a narrow dock.
+      row << tr("%1 … %2 N").arg(lo[i], 0, 'g', 4).arg(hi[i], 0, 'g', 4)
+          << (t.minThrust > 0.0 ? tr("%1 N").arg(t.minThrust, 0, 'g', 4) : tr("—"))
+          << vec(t.position) << vec(t.direction);
     } else {
-      row << tr("wheel") << tr("torque about body %1").arg(QChar('x' + (i - nThrusters)))
-          << tr("%1 … %2 N·m").arg(lo[i], 0, 'g', 4).arg(hi[i], 0, 'g', 4) << tr("—");
+      row << tr("%1 … %2 N·m").arg(lo[i], 0, 'g', 4).arg(hi[i], 0, 'g', 4) << tr("—") << tr("wheel")
+          << tr("torque about body %1").arg(QChar('x' + (i - nThrusters)));
     }
     for (int c = 0; c < row.size(); ++c) {
       auto* item = actuators_->item(i, c);

@@ -86,6 +86,7 @@ class TestEditor : public QObject {
   void truncatedMeshAddsNothing();
   void truncatedMeshThroughImportInto();
   void goodMeshPreviewAndUnits();
+  void meshUpAxisTurnsTheModelUpright();
   void vehiclePanelVacco();
   void vehiclePanelPresetByCombo();
   void customLayoutFiles();
@@ -466,6 +467,30 @@ void TestEditor::goodMeshPreviewAndUnits() {
   QVERIFY(doc.problem().isEmpty());  // it is a valid scenario file entry
 }
 
+void TestEditor::meshUpAxisTurnsTheModelUpright() {
+  widgets::MeshImportDialog dialog;
+  QSignalSpy ready(&dialog, &widgets::MeshImportDialog::previewReady);
+  dialog.setFile(kData + "/Spider_binary.stl");
+  QVERIFY(ready.wait(60000));
+  auto* up = child<QComboBox>(&dialog, "upAxis");
+  QCOMPARE(up->count(), 6);
+  QVERIFY(dialog.obstacle()->orientation.isApprox(Eigen::Quaterniond::Identity()));  // +Z
+  // Each choice maps that file axis to the scene's +z (and keeps a proper rotation).
+  const Eigen::Vector3d fileAxis[] = {Eigen::Vector3d::UnitZ(),  Eigen::Vector3d::UnitY(),
+                                      -Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(),
+                                      -Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitZ()};
+  for (int i = 0; i < up->count(); ++i) {
+    up->setCurrentIndex(i);
+    const Eigen::Matrix3d R = dialog.obstacle()->orientation.toRotationMatrix();
+    QVERIFY2((R * fileAxis[i] - Eigen::Vector3d::UnitZ()).norm() < 1e-12,
+             qPrintable(up->itemText(i)));
+    QVERIFY(std::abs(R.determinant() - 1.0) < 1e-12);
+  }
+  up->setCurrentIndex(up->findText("+Y up", Qt::MatchStartsWith));
+  QVERIFY((dialog.obstacle()->orientation * Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitZ())
+              .norm() < 1e-12);
+}
+
 void TestEditor::vehiclePanelVacco() {
   MissionDocument doc;
   doc.openBuiltin("reconfiguration-vacco");
@@ -482,7 +507,7 @@ void TestEditor::vehiclePanelVacco() {
   auto* table = child<QTableWidget>(&panel, "actuators");
   QCOMPARE(table->rowCount(), 5);  // five valves, no wheels
   QCOMPARE(table->item(0, 0)->text(), QString::fromStdString(vacco.thrusters()[0].name));
-  QVERIFY(table->item(0, 3)->text().contains("0.01 N"));
+  QVERIFY(table->item(0, 1)->text().contains("0.01 N"));  // the command range, second
   QVERIFY(child<QLabel>(&panel, "rateLabel")->text().contains("0.5 rad/s"));
 
   // T10 positively spans: rank 6 and nothing it cannot do.
