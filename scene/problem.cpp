@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
@@ -114,6 +115,33 @@ std::vector<ScenarioError> startGoalProblems(const Scenario& s, const ScenarioPr
     out.emplace_back(s.sourcePath, "goal.position", *problem + ": the goal is unreachable");
   }
   return out;
+}
+
+namespace {
+
+nlohmann::ordered_json sceneJson(Scenario s) {
+  for (ObstacleSpec& o : s.obstacles) {
+    o.mesh = o.meshResolved;
+  }
+  const nlohmann::ordered_json all = toJsonValue(s);
+  nlohmann::ordered_json out;
+  for (const char* key :
+       {"vehicle", "environment", "obstacles", "start", "goal", "horizon", "constraints", "cost"}) {
+    if (all.contains(key)) {
+      out[key] = all[key];
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+bool sameScene(const Scenario& a, const Scenario& b) {
+  try {
+    return sceneJson(a) == sceneJson(b);
+  } catch (const planner::InvalidInput&) {
+    return false;  // a non-finite number: not a scene a plan was made for
+  }
 }
 
 void checkStartAndGoal(const Scenario& s, const ScenarioProblem& sp) {

@@ -34,6 +34,11 @@ ScenarioProblem makePlanningProblem(const Scenario& scenario);
 /// makePlanningProblem(scenario).
 std::vector<ScenarioError> startGoalProblems(const Scenario& scenario, const ScenarioProblem& sp);
 
+/// True when a plan made for `a` is a plan for `b`: the scene (vehicle, environment,
+/// obstacles with their resolved mesh paths, start, goal, horizon, constraints, cost) is
+/// the same. Name, description, source path and the optimizer's settings do not count.
+bool sameScene(const Scenario& a, const Scenario& b);
+
 /// Throws the first of startGoalProblems(scenario, sp), if any.
 void checkStartAndGoal(const Scenario& scenario, const ScenarioProblem& sp);
 

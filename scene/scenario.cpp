@@ -1240,9 +1240,16 @@ nlohmann::ordered_json toJsonValue(const Scenario& s, const std::string& relativ
         break;
       case ObstacleSpec::Shape::Mesh: {
         std::string mesh = o.mesh;
-        if (!relativeTo.empty() && !o.meshResolved.empty() &&
-            resolvePath(fs::path(relativeTo), o.mesh) != fs::path(o.meshResolved)) {
-          mesh = o.meshResolved;
+        if (!relativeTo.empty() && !o.meshResolved.empty()) {
+          // Relative to the file (portable: the folder can move with its meshes), unless
+          // the two share nothing below the root; then absolute.
+          const fs::path base = resolvePath(fs::current_path(), relativeTo);
+          const fs::path target = fs::path(o.meshResolved).lexically_normal();
+          const fs::path rel = target.lexically_relative(base);
+          const auto up = std::count(rel.begin(), rel.end(), fs::path(".."));
+          const fs::path below = base.relative_path();
+          const auto depth = std::distance(below.begin(), below.end());
+          mesh = !rel.empty() && up < depth ? rel.generic_string() : target.string();
         }
         e["mesh"] = mesh;
         e["scale"] = finite(o.scale, p + ".scale");

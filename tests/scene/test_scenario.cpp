@@ -783,7 +783,7 @@ TEST(ScenarioFiles, SaveIsAtomic) {
   expectSame(cubeplan::scene::loadScenario(file.string()).scenario, [&] {
     Scenario t = s;
     t.sourcePath = file.string();
-    t.obstacles[2].mesh = t.obstacles[2].meshResolved;  // "rock.stl" is not next to s.json
+    t.obstacles[2].mesh = "../rock.stl";  // written relative to s.json
     return t;
   }());
 
@@ -822,8 +822,22 @@ TEST(ScenarioFiles, SaveElsewhereKeepsMeshesReachable) {
   fs::create_directories(other);
   cubeplan::scene::saveScenario(s, (other / "moved.json").string());
   const Scenario moved = cubeplan::scene::loadScenario((other / "moved.json").string()).scenario;
-  EXPECT_EQ(moved.obstacles[2].mesh, (scratch() / "rock.stl").string());
+  EXPECT_EQ(moved.obstacles[2].mesh, "../rock.stl");  // relative to the file: portable
   EXPECT_EQ(moved.obstacles[2].meshResolved, s.obstacles[2].meshResolved);
+}
+
+TEST(ScenarioFiles, AnAbsoluteMeshPathIsSavedRelativeToTheFile) {
+  Scenario s = parse(full()).scenario;
+  s.obstacles[2].mesh = s.obstacles[2].meshResolved;  // as the mesh import dialog sets it
+  ASSERT_TRUE(fs::path(s.obstacles[2].mesh).is_absolute());
+  const fs::path dir = scratch() / "project" / "scenarios";
+  fs::create_directories(dir);
+  cubeplan::scene::saveScenario(s, (dir / "s.json").string());
+  const std::string text = readText(dir / "s.json");
+  EXPECT_NE(text.find("\"mesh\": \"../../rock.stl\""), std::string::npos) << text;
+  EXPECT_EQ(
+      cubeplan::scene::loadScenario((dir / "s.json").string()).scenario.obstacles[2].meshResolved,
+      s.obstacles[2].meshResolved);
 }
 
 // ---------------------------------------------------------------------------------------
