@@ -4,13 +4,16 @@
 #include <QChartView>
 #include <QCheckBox>
 #include <QLegend>
+#include <QLegendMarker>
 #include <QLineSeries>
 #include <QLogValueAxis>
 #include <QPen>
+#include <QScatterSeries>
 #include <QVBoxLayout>
 #include <QValueAxis>
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 
 #include "widgets/planning/planner_runner.hpp"
@@ -21,7 +24,13 @@ ConvergenceChart::ConvergenceChart(QWidget* parent) : QWidget(parent) {
   chart_ = new QChart;
   chart_->setTitle(tr("Convergence"));
   chart_->legend()->setAlignment(Qt::AlignBottom);
-  chart_->setMargins(QMargins(4, 4, 4, 4));
+  chart_->setMargins(QMargins(2, 2, 4, 2));
+  // Small fonts: the chart lives in a dock under the planner settings, and a tall title,
+  // legend and axis titles leave the cost axis too short for its labels ("…").
+  QFont small = chart_->titleFont();
+  small.setPointSizeF(8.5);
+  chart_->setTitleFont(small);
+  chart_->legend()->setFont(small);
 
   best_ = new QLineSeries;
   best_->setName(tr("best cost"));
@@ -30,24 +39,32 @@ ConvergenceChart::ConvergenceChart(QWidget* parent) : QWidget(parent) {
   bestPen.setWidthF(2.0);
   best_->setPen(bestPen);
   elite_ = new QLineSeries;
-  elite_->setName(tr("elite threshold γ"));
+  elite_->setName(tr("elite γ"));
   elite_->setPointsVisible(true);
   QPen elitePen(QColor(0xff, 0x7f, 0x0e));
   elitePen.setWidthF(1.5);
   elitePen.setStyle(Qt::DashLine);
   elite_->setPen(elitePen);
+  padded_ = new QScatterSeries;  // in the chart only while it has points
+  padded_->setName(tr("γ, padded elite"));
+  padded_->setMarkerShape(QScatterSeries::MarkerShapeStar);
+  padded_->setMarkerSize(11.0);
+  padded_->setColor(QColor(0xd6, 0x27, 0x28));
+  padded_->setBorderColor(QColor(0xd6, 0x27, 0x28));
   chart_->addSeries(best_);
   chart_->addSeries(elite_);
 
   x_ = new QValueAxis;
   x_->setTitleText(tr("iteration"));
+  x_->setTitleFont(small);
+  x_->setLabelsFont(small);
   x_->setLabelFormat(QStringLiteral("%d"));
   x_->setTickType(QValueAxis::TicksDynamic);  // whole iterations only
   x_->setTickAnchor(1.0);
   yLinear_ = makeLinearAxis();
   chart_->addAxis(x_, Qt::AlignBottom);
   chart_->addAxis(yLinear_, Qt::AlignLeft);
-  for (QLineSeries* s : {best_, elite_}) {
+  for (QXYSeries* s : std::initializer_list<QXYSeries*>{best_, elite_}) {
     s->attachAxis(x_);
     s->attachAxis(yLinear_);
   }
@@ -68,17 +85,28 @@ ConvergenceChart::ConvergenceChart(QWidget* parent) : QWidget(parent) {
   updateAxes();
 }
 
+ConvergenceChart::~ConvergenceChart() {
+  if (padded_->chart() == nullptr) {
+    delete padded_;  // not in the chart, which deletes its own series
+  }
+}
+
 QValueAxis* ConvergenceChart::makeLinearAxis() const {
   auto* axis = new QValueAxis;
   axis->setTitleText(tr("cost"));
-  axis->setLabelFormat(QStringLiteral("%g"));
+  axis->setLabelFormat(QStringLiteral("%.3g"));  // short labels: readable in a narrow dock
+  axis->setTickCount(4);
+  axis->setTitleFont(chart_->titleFont());
+  axis->setLabelsFont(chart_->titleFont());
   return axis;
 }
 
 QLogValueAxis* ConvergenceChart::makeLogAxis() const {
   auto* axis = new QLogValueAxis;
-  axis->setTitleText(tr("cost (log scale)"));
-  axis->setLabelFormat(QStringLiteral("%g"));
+  axis->setTitleText(tr("cost (log)"));
+  axis->setLabelFormat(QStringLiteral("%.3g"));
+  axis->setTitleFont(chart_->titleFont());
+  axis->setLabelsFont(chart_->titleFont());
   axis->setBase(10.0);
   axis->setMinorTickCount(8);
   return axis;
@@ -108,7 +136,7 @@ void ConvergenceChart::addIteration(const planner::CrossEntropyStatistics& s) {
     best_->append(x, s.bestCost);
   }
   if (drawable(s.eliteThreshold)) {
-    elite_->append(x, s.eliteThreshold);
+    (s.infeasible ? static_cast<QXYSeries*>(padded_) : elite_)->append(x, s.eliteThreshold);
   }
   updateAxes();
 }
@@ -127,8 +155,11 @@ void ConvergenceChart::setLogScale(bool on) {
   }
   // A fresh axis of the other kind: a removed axis is not reliably erased from the chart.
   QAbstractAxis* old = on ? static_cast<QAbstractAxis*>(yLinear_) : yLog_;
-  for (QLineSeries* s : {best_, elite_}) {
+  for (QXYSeries* s : std::initializer_list<QXYSeries*>{best_, elite_}) {
     s->detachAxis(old);
+  }
+  if (padded_->chart() != nullptr) {
+    padded_->detachAxis(old);
   }
   chart_->removeAxis(old);
   delete old;
@@ -138,8 +169,11 @@ void ConvergenceChart::setLogScale(bool on) {
   QAbstractAxis* axis = on ? static_cast<QAbstractAxis*>(yLog_ = makeLogAxis())
                            : static_cast<QAbstractAxis*>(yLinear_ = makeLinearAxis());
   chart_->addAxis(axis, Qt::AlignLeft);
-  for (QLineSeries* s : {best_, elite_}) {
+  for (QXYSeries* s : std::initializer_list<QXYSeries*>{best_, elite_}) {
     s->attachAxis(axis);
+  }
+  if (padded_->chart() != nullptr) {
+    padded_->attachAxis(axis);
   }
   updateAxes();
 }
@@ -147,29 +181,41 @@ void ConvergenceChart::setLogScale(bool on) {
 void ConvergenceChart::rebuildSeries() {
   const bool log = logScale();
   const auto drawable = [log](double v) { return std::isfinite(v) && (!log || v > 0.0); };
-  QList<QPointF> best, elite;
+  QList<QPointF> best, elite, padded;
   for (const planner::CrossEntropyStatistics& s : stats_) {
     const double x = s.iteration + 1;
     if (drawable(s.bestCost)) {
       best.append(QPointF(x, s.bestCost));
     }
     if (drawable(s.eliteThreshold)) {
-      elite.append(QPointF(x, s.eliteThreshold));
+      (s.infeasible ? padded : elite).append(QPointF(x, s.eliteThreshold));
     }
   }
   best_->replace(best);
   elite_->replace(elite);
+  padded_->replace(padded);
   updateAxes();
 }
 
 void ConvergenceChart::updateAxes() {
   double lo = std::numeric_limits<double>::infinity();
   double hi = -lo;
-  for (QLineSeries* s : {best_, elite_}) {
+  for (QXYSeries* s : std::initializer_list<QXYSeries*>{best_, elite_, padded_}) {
     for (const QPointF& p : s->points()) {
       lo = std::min(lo, p.y());
       hi = std::max(hi, p.y());
     }
+  }
+  // The padded-elite markers are a series of the chart (and the legend) only while there
+  // are any.
+  if (padded_->count() > 0 && padded_->chart() == nullptr) {
+    chart_->addSeries(padded_);
+    padded_->attachAxis(x_);
+    if (QAbstractAxis* y = yLog_ != nullptr ? static_cast<QAbstractAxis*>(yLog_) : yLinear_) {
+      padded_->attachAxis(y);
+    }
+  } else if (padded_->count() == 0 && padded_->chart() != nullptr) {
+    chart_->removeSeries(padded_);  // ours again: deleted by the destructor
   }
   const int n = stats_.empty() ? 0 : stats_.back().iteration + 1;
   x_->setRange(1.0, std::max(2, n));

@@ -9,6 +9,7 @@
 class QCheckBox;
 class QChart;
 class QChartView;
+class QScatterSeries;
 class QLineSeries;
 class QLogValueAxis;
 class QValueAxis;
@@ -20,12 +21,16 @@ class PlannerRunner;
 /// Live convergence of a cross-entropy run: the best feasible cost so far and the elite
 /// threshold γ per iteration (iterations counted from 1), with a log-scale option for the
 /// cost axis. Iterations without a finite value (no feasible sample yet) leave a gap.
+/// An iteration whose elite set had to be filled with infeasible samples (statistics
+/// .infeasible) has no γ on the line: its γ is a red cross of the series "padded" (the
+/// threshold then mixes infeasible samples' costs and may lie below the best cost).
 /// Child object names: "chart" (the QChartView), "logScale".
 class ConvergenceChart : public QWidget {
   Q_OBJECT
 
  public:
   explicit ConvergenceChart(QWidget* parent = nullptr);
+  ~ConvergenceChart() override;
 
   /// Follows `runner`: cleared when a run starts, one point per progress() signal.
   void connectRunner(PlannerRunner* runner);
@@ -54,6 +59,13 @@ class ConvergenceChart : public QWidget {
   QChart* chart_ = nullptr;
   QLineSeries* best_ = nullptr;
   QLineSeries* elite_ = nullptr;
+  QScatterSeries* padded_ = nullptr;  // γ of iterations whose elite was padded
+ public:
+  /// The padded-elite markers (for tests).
+  QScatterSeries* paddedSeries() const { return padded_; }
+  QLineSeries* eliteSeries() const { return elite_; }
+
+ private:
   QValueAxis* x_ = nullptr;
   QValueAxis* yLinear_ = nullptr;  // the cost axis: exactly one of these two is in the chart
   QLogValueAxis* yLog_ = nullptr;

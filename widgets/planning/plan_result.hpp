@@ -24,6 +24,13 @@ struct PlanResult {
   planner::ThrusterLayout layout;
   std::vector<std::string> warnings;  ///< e.g. "obstacles[0].mesh: open surface"
   double elapsedSeconds = 0.0;        ///< wall time of the whole run, s
+  /// Per point of plan.trajectory: the vehicle there is closer to an obstacle than
+  /// constraints.clearance (negative clearance: it collides). Empty when no point is.
+  std::vector<char> colliding;
+
+  /// True when the plan meets every constraint (status planned, or a stopped run whose
+  /// best sample is feasible).
+  bool feasible() const { return !plan.trajectory.points.empty() && plan.violation <= 0.0; }
 };
 
 /// Registers the types the planning widgets send through queued signals

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "planner/errors.hpp"
+#include "planner/inversion.hpp"
 #include "scene/mesh.hpp"
 #include "scene/problem.hpp"
 
@@ -32,6 +33,48 @@ QString messageOf(const scene::ScenarioError& e) {
     return QString::fromStdString(e.what());
   }
   return QString::fromStdString(e.field() + ": " + e.problem());
+}
+
+// Replaces the polylines of `paths` (start → waypoints → goal) by the trajectories the
+// waypoints produce: the position curve fitted through them, at `points` times. Only for
+// the spline methods at a fixed horizon (a free horizon's stage horizon and burn–coast
+// paths are not known here: their polylines stay).
+void drawAsTrajectories(const planner::PlanningProblem& problem, planner::IterationPaths& paths,
+                        const planner::CrossEntropyIteration& it, int points) {
+  if (problem.freeHorizon || problem.layout.mode() == planner::ActuationMode::Underactuated) {
+    return;
+  }
+  planner::BoundaryConditions boundary = problem.boundary;
+  if (problem.goalAttitudeFree && problem.layout.mode() != planner::ActuationMode::SingleAxis) {
+    boundary.goalAttitude = boundary.start.R;  // as planner::plan does
+  }
+  const planner::TrajectoryGenerator gen(problem.vehicle, problem.environment, problem.layout,
+                                         boundary, problem.generator);
+  planner::Motion motion;
+  Eigen::Matrix3Xd positions;
+  std::vector<Eigen::Matrix3d> attitudes;
+  const double T = problem.generator.horizon;
+  auto trajectory = [&](const Eigen::VectorXd& z, Eigen::Matrix3Xd& out) {
+    planner::decodeWaypoints(z, positions, attitudes);
+    if (positions.cols() != problem.generator.waypoints) {
+      return;
+    }
+    gen.fit(positions, attitudes, motion, planner::Branch::Positive);
+    out.resize(3, points);
+    for (int k = 0; k < points; ++k) {
+      out.col(k) = motion.position().eval(T * k / (points - 1));
+    }
+  };
+  try {
+    for (std::size_t i = 0; i < paths.samples.size() && i < it.samples.size(); ++i) {
+      trajectory(it.samples[i], paths.samples[i]);
+    }
+    if (it.bestZ.size() > 0) {
+      trajectory(it.bestZ, paths.best);
+    }
+  } catch (const std::exception&) {
+    // A sample the curves cannot be fitted through keeps its polyline.
+  }
 }
 
 }  // namespace
@@ -76,10 +119,13 @@ bool PlannerRunner::start(const scene::Scenario& scenario) {
     try {
       validateAsFile(*snapshot);
       scene::ScenarioProblem sp = scene::makePlanningProblem(*snapshot);
+      scene::checkStartAndGoal(*snapshot, sp);  // names the obstacle and the depth
       const planner::PlanningProblem& problem = sp.problem;
       const auto observer = [&](const planner::CrossEntropyIteration& it) {
-        auto paths =
-            std::make_shared<const planner::IterationPaths>(planner::iterationPaths(problem, it));
+        auto editable =
+            std::make_shared<planner::IterationPaths>(planner::iterationPaths(problem, it));
+        drawAsTrajectories(problem, *editable, it, kIterationPathPoints);
+        std::shared_ptr<const planner::IterationPaths> paths = std::move(editable);
         bool post = false;
         {
           std::lock_guard lock(channel->mutex);
@@ -97,8 +143,17 @@ bool PlannerRunner::start(const scene::Scenario& scenario) {
       planner::Plan plan = planner::plan(problem, observer, stop);
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      result = std::make_shared<const PlanResult>(
-          PlanResult{*snapshot, std::move(plan), problem.layout, sp.warnings, seconds});
+      // The points of a failed plan that come too close to an obstacle (drawn marked).
+      std::vector<char> colliding;
+      if (sp.world && plan.minClearance < problem.constraints.clearance) {
+        colliding.reserve(plan.trajectory.points.size());
+        for (const planner::TrajectoryPoint& p : plan.trajectory.points) {
+          colliding.push_back(
+              sp.world->clearance(p.state.R, p.state.x) < problem.constraints.clearance ? 1 : 0);
+        }
+      }
+      result = std::make_shared<const PlanResult>(PlanResult{
+          *snapshot, std::move(plan), problem.layout, sp.warnings, seconds, std::move(colliding)});
     } catch (const scene::ScenarioError& e) {
       error = messageOf(e);
     } catch (const planner::InvalidInput& e) {

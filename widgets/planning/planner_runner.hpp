@@ -23,12 +23,19 @@ namespace cubeplan::widgets {
 /// One run: snapshot the scenario → validate it as the file format would (field names
 /// as in docs/scenario-format.md) → scene::makePlanningProblem → planner::plan with an
 /// observer → finished() or failed(). Iterations: progress() arrives for every completed
-/// iteration, in order; iteration() carries the optimizer's samples as polylines and is
+/// iteration, in order; iteration() carries the optimizer's samples as paths (for the
+/// spline methods at a fixed horizon, each sample's trajectory: the position curve
+/// through its waypoints at kIterationPathPoints times; otherwise the polyline start →
+/// waypoints → goal; IterationPaths::best likewise) and is
 /// throttled: when the GUI has not yet taken the previous one, it is replaced by the
 /// newer one (so a slow GUI sees fewer, never stale, iterations; the latest one always
 /// arrives before finished()).
 class PlannerRunner : public QObject {
   Q_OBJECT
+
+ public:
+  /// Points per sample trajectory of iteration() (a few dozen follow a spline closely).
+  static constexpr int kIterationPathPoints = 33;
 
  public:
   explicit PlannerRunner(QObject* parent = nullptr);

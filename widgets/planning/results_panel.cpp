@@ -56,6 +56,36 @@ const RowInfo kRows[] = {
 };
 static_assert(std::size(kRows) == ResultsPanel::MetricRowCount);
 
+// The plots of widgets/plots are styled for files (1200 px wide); in a dock they get a
+// short title and smaller fonts, and a legend of many entries (T10's ten thrusters) goes
+// to the right, one entry per row, where every name fits.
+void fitChartToDock(QChart* chart, PlotKind kind) {
+  chart->setTitle(plotTitle(kind));
+  QFont title = chart->titleFont();
+  title.setPointSizeF(10.0);
+  chart->setTitleFont(title);
+  chart->setMargins(QMargins(2, 2, 6, 2));
+  QLegend* legend = chart->legend();
+  QFont legendFont = legend->font();
+  legendFont.setPointSizeF(8.0);
+  legend->setFont(legendFont);
+  int entries = 0;
+  for (QLegendMarker* m : legend->markers()) {
+    entries += m->isVisible() ? 1 : 0;
+  }
+  if (entries > 4) {
+    legend->setAlignment(Qt::AlignRight);
+  }
+  for (QAbstractAxis* axis : chart->axes()) {
+    QFont t = axis->titleFont();
+    t.setPointSizeF(8.5);
+    axis->setTitleFont(t);
+    QFont l = axis->labelsFont();
+    l.setPointSizeF(8.0);
+    axis->setLabelsFont(l);
+  }
+}
+
 const PlotKind kTimePlots[] = {PlotKind::Thrust, PlotKind::Torque, PlotKind::Velocity,
                                PlotKind::AngularVelocity};
 
@@ -90,8 +120,15 @@ ResultsPanel::ResultsPanel(QWidget* parent) : QWidget(parent) {
   ml->addWidget(table_, 1);
   tabs_->addTab(metricsPage_, tr("Metrics"));
 
+  banner_ = new QLabel;
+  banner_->setObjectName(QStringLiteral("banner"));
+  banner_->setWordWrap(true);
+  banner_->setMargin(6);
+  banner_->hide();
+
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(0, 0, 0, 0);
+  layout->addWidget(banner_);
   layout->addWidget(tabs_);
   clear();
 }
@@ -106,8 +143,52 @@ std::vector<QChart*> ResultsPanel::charts() const {
   return out;
 }
 
+void ResultsPanel::setStale(bool stale) {
+  stale_ = stale && result_ != nullptr;
+  updateBanner();
+}
+
+void ResultsPanel::updateBanner() {
+  QString text;
+  QString style;
+  if (result_ && !result_->plan.trajectory.points.empty()) {
+    const planner::Plan& plan = result_->plan;
+    if (!result_->feasible()) {
+      text = plan.status == planner::PlanStatus::Cancelled
+                 ? tr("Stopped before any sample met every constraint: the plots show the "
+                      "least-violating sample, which is not a plan to fly.")
+                 : tr("No feasible plan: the plots show the least-violating sample, which is "
+                      "not a plan to fly.");
+      if (std::isfinite(plan.minClearance) && plan.minClearance < 0.0) {
+        text +=
+            QStringLiteral(" ") +
+            tr("It collides with an obstacle (clearance %1 m).").arg(plan.minClearance, 0, 'f', 3);
+      } else if (std::isfinite(plan.minClearance) &&
+                 plan.minClearance < result_->scenario.constraints.clearance) {
+        text +=
+            QStringLiteral(" ") + tr("It comes closer to an obstacle than the clearance (%1 m).")
+                                      .arg(plan.minClearance, 0, 'f', 3);
+      }
+      style = QStringLiteral("background: #fde0e0; color: #8a0010;");
+    }
+    if (stale_) {
+      text = tr("Out of date: the scene has changed since this plan was made. Plan again "
+                "(F5), or undo back to the planned scene.") +
+             (text.isEmpty() ? QString() : QStringLiteral("\n") + text);
+      style = QStringLiteral("background: #fff1c6; color: #5a4300;");
+    }
+  }
+  banner_->setText(text);
+  banner_->setStyleSheet(style);
+  banner_->setVisible(!text.isEmpty());
+}
+
 void ResultsPanel::clear() {
   result_.reset();
+  stale_ = false;
+  if (banner_ != nullptr) {
+    updateBanner();
+  }
   // The plot pages (everything but the metrics page); a QChartView owns its chart.
   while (tabs_->count() > 1) {
     QWidget* page = tabs_->widget(0) == metricsPage_ ? tabs_->widget(1) : tabs_->widget(0);
@@ -120,6 +201,8 @@ void ResultsPanel::clear() {
 }
 
 void ResultsPanel::setResult(std::shared_ptr<const PlanResult> result) {
+  // A new result keeps the tab that was shown ("Velocity" stays "Velocity").
+  const QString shownTab = result_ ? tabs_->tabText(tabs_->currentIndex()) : QString();
   clear();
   if (!result) {
     return;
@@ -139,6 +222,11 @@ void ResultsPanel::setResult(std::shared_ptr<const PlanResult> result) {
     case planner::PlanStatus::NoFeasiblePlan:
       summary = tr("No feasible plan: shown is the sample of least constraint violation.");
       break;
+  }
+  if (!plan.trajectory.points.empty() && plan.violation > 0.0 && std::isfinite(plan.minClearance) &&
+      plan.minClearance < 0.0) {
+    summary += QStringLiteral(" ") +
+               tr("It collides (minimum clearance %1 m).").arg(plan.minClearance, 0, 'f', 3);
   }
   if (plan.trajectory.points.empty()) {
     summary = tr("No plan: stopped before any sample was evaluated.");
@@ -178,6 +266,7 @@ void ResultsPanel::setResult(std::shared_ptr<const PlanResult> result) {
             ay->setRange(y0, y1);
           }
         }
+        fitChartToDock(chart, kind);
         auto* view = new QChartView(chart);
         view->setRenderHint(QPainter::Antialiasing);
         view->setMinimumSize(320, 220);
@@ -185,12 +274,18 @@ void ResultsPanel::setResult(std::shared_ptr<const PlanResult> result) {
         plots_.push_back(p);
       }
       tabs_->setCurrentIndex(0);
+      for (int i = 0; i < tabs_->count(); ++i) {
+        if (tabs_->tabText(i) == shownTab) {
+          tabs_->setCurrentIndex(i);
+        }
+      }
     } catch (const std::exception& e) {
       summary += QStringLiteral("\n") + tr("The plots cannot be drawn: %1").arg(e.what());
     }
   }
   summary_->setText(summary);
   fillMetrics();
+  updateBanner();
   setCursorTime(cursor_);
 }
 

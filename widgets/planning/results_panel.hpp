@@ -18,7 +18,10 @@ namespace cubeplan::widgets {
 /// torque, velocity, angular velocity; drawn by widgets/plots' makeChart, only those the
 /// plan has something to show in) with a vertical cursor at the playback time, and a
 /// "Metrics" tab with a table of the plan's figures of merit (units in the row headers).
-/// Child object names: "tabs", "metrics" (the table), "summary".
+/// Above the tabs, a banner (object name "banner", hidden for a current, feasible plan)
+/// says in words when the result is not a feasible plan (and whether it collides) or is
+/// out of date. A new result keeps the tab that was shown.
+/// Child object names: "tabs", "metrics" (the table), "summary", "banner".
 class ResultsPanel : public QWidget {
   Q_OBJECT
 
@@ -51,6 +54,9 @@ class ResultsPanel : public QWidget {
   /// The plot charts shown, in tab order.
   std::vector<QChart*> charts() const;
   double cursorTime() const { return cursor_; }
+  /// Marks the result as made for a scene that has changed since (or, false, current).
+  void setStale(bool stale);
+  bool isStale() const { return stale_; }
 
  public slots:
   /// Moves the vertical cursor line of every plot to time `t`, s.
@@ -68,6 +74,9 @@ class ResultsPanel : public QWidget {
   QTabWidget* tabs_ = nullptr;
   QTableWidget* table_ = nullptr;
   QLabel* summary_ = nullptr;
+  QLabel* banner_ = nullptr;
+  bool stale_ = false;
+  void updateBanner();
   QWidget* metricsPage_ = nullptr;
   std::vector<Plot> plots_;
   double cursor_ = 0.0;

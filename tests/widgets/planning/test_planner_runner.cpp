@@ -64,7 +64,7 @@ class PlannerRunnerTest : public QObject {
   void initTestCase() { cubeplan::widgets::registerPlanningMetaTypes(); }
 
   // The signal flow of one small run: started, progress for every iteration, at least
-  // one iteration with the samples as polylines, then finished with the plan.
+  // one iteration with the samples as trajectories, then finished with the plan.
   void smallRunDeliversIterationsAndFinishes() {
     PlannerRunner runner;
     QSignalSpy started(&runner, &PlannerRunner::started);
@@ -88,7 +88,14 @@ class PlannerRunnerTest : public QObject {
     const auto paths = iteration.last().first().value<std::shared_ptr<const IterationPaths>>();
     QVERIFY(paths);
     QCOMPARE(static_cast<int>(paths->samples.size()), 60);
-    QCOMPARE(paths->samples.front().cols(), s.planner.waypoints + 2);  // start, m, goal
+    // Each sample drawn as the trajectory its waypoints produce: the position curve from
+    // the start to the goal at kIterationPathPoints times, through the sample's waypoints.
+    QCOMPARE(paths->samples.front().cols(), PlannerRunner::kIterationPathPoints);
+    QCOMPARE(paths->best.cols(), PlannerRunner::kIterationPathPoints);
+    for (const Eigen::Matrix3Xd& p : paths->samples) {
+      QVERIFY((p.col(0) - s.start.x).norm() < 1e-9);
+      QVERIFY((p.col(p.cols() - 1) - s.goal.position).norm() < 1e-9);
+    }
     QCOMPARE(paths->statistics.iteration, progress.count() - 1);       // the latest one
     QVERIFY(!r->plan.trajectory.points.empty());
     QCOMPARE(r->layout.name(), s.vehicle.layout().name());
@@ -254,7 +261,8 @@ class PlannerRunnerTest : public QObject {
     QTRY_COMPARE_WITH_TIMEOUT(failed.count(), 1, kPlanTimeoutMs);
     const QString message = failed.first().first().toString();
     QVERIFY2(message.startsWith(QStringLiteral("start.position: ")), qPrintable(message));
-    QVERIFY(message.contains(QStringLiteral("intersects an obstacle")));
+    QVERIFY2(message.contains(QStringLiteral("intersects obstacle 'block' by 0.25 m")),
+             qPrintable(message));
     QCOMPARE(finished.count(), 0);
     QVERIFY(!runner.isRunning());
   }

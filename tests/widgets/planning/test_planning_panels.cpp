@@ -8,11 +8,14 @@
 #include <QDoubleSpinBox>
 #include <QElapsedTimer>
 #include <QLabel>
+#include <QLegend>
+#include <QLegendMarker>
 #include <QLineEdit>
 #include <QLineSeries>
 #include <QLogValueAxis>
 #include <QProgressBar>
 #include <QPushButton>
+#include <QScatterSeries>
 #include <QSignalSpy>
 #include <QSlider>
 #include <QSpinBox>
@@ -52,7 +55,7 @@ Scenario acsz(int samples, int iterations, std::uint64_t seed = 1) {
 std::shared_ptr<const PlanResult> planNow(const Scenario& s) {
   const cubeplan::scene::ScenarioProblem sp = cubeplan::scene::makePlanningProblem(s);
   return std::make_shared<const PlanResult>(
-      PlanResult{s, cubeplan::planner::plan(sp.problem), sp.problem.layout, sp.warnings, 0.0});
+      PlanResult{s, cubeplan::planner::plan(sp.problem), sp.problem.layout, sp.warnings, 0.0, {}});
 }
 
 /// Saves a picture of `w` when CUBEPLAN_PLANNING_SCREENSHOTS names a directory.
@@ -277,6 +280,49 @@ class PlanningPanelsTest : public QObject {
     screenshot(bar, "playback-bar");
   }
 
+  // A new result keeps the tab shown; a failed result and an out-of-date one say so
+  // above the tabs, in words (a collision with its clearance).
+  void resultsPanelKeepsTheTabAndFlagsFailedOrStaleResults() {
+    const auto planned = planNow(acsz(60, 2));
+    QVERIFY(!planned->plan.trajectory.points.empty());
+    PlanResult good = *planned;
+    good.plan.status = cubeplan::planner::PlanStatus::Planned;
+    good.plan.violation = 0.0;
+    PlanResult bad = *planned;
+    bad.plan.status = cubeplan::planner::PlanStatus::Cancelled;
+    bad.plan.violation = 0.5;
+    bad.plan.minClearance = -0.22;
+    ResultsPanel panel;
+    panel.resize(700, 500);
+    auto* tabs = child<QTabWidget>(panel, "tabs");
+    auto* banner = child<QLabel>(panel, "banner");
+    panel.setResult(std::make_shared<const PlanResult>(good));
+    QCOMPARE(tabs->currentIndex(), 0);  // the first plot for a first result
+    QVERIFY(banner->isHidden());
+    tabs->setCurrentIndex(2);
+    const QString shown = tabs->tabText(2);
+    panel.setResult(std::make_shared<const PlanResult>(good));  // a re-plan
+    QCOMPARE(tabs->tabText(tabs->currentIndex()), shown);
+
+    panel.setStale(true);
+    QVERIFY(panel.isStale());
+    QVERIFY(!banner->isHidden());
+    QVERIFY2(banner->text().startsWith("Out of date"), qPrintable(banner->text()));
+    panel.setStale(false);
+    QVERIFY(banner->isHidden());
+
+    panel.setResult(std::make_shared<const PlanResult>(bad));
+    QCOMPARE(tabs->tabText(tabs->currentIndex()), shown);
+    QVERIFY(!banner->isHidden());
+    QVERIFY2(banner->text().contains("not a plan to fly"), qPrintable(banner->text()));
+    QVERIFY2(banner->text().contains("collides with an obstacle (clearance -0.220 m)"),
+             qPrintable(banner->text()));
+    QVERIFY(child<QLabel>(panel, "summary")->text().contains("collides"));
+    screenshot(panel, "results-failed");
+    panel.clear();
+    QVERIFY(banner->isHidden());
+  }
+
   // The metrics table holds the plan's values; plots and cursor follow the plan.
   void resultsPanelShowsThePlan() {
     const auto r = planNow(acsz(60, 3));
@@ -342,6 +388,40 @@ class PlanningPanelsTest : public QObject {
 
   // Best cost and elite threshold per iteration; infinite costs are not drawn; the log
   // scale keeps the points.
+  // An iteration whose elite was padded with infeasible samples: its γ is not on the γ
+  // line (it may lie below the best cost) but a marked point of its own.
+  void convergenceChartMarksPaddedElites() {
+    ConvergenceChart chart;
+    chart.resize(260, 300);  // a narrow dock
+    const double best[] = {2.0, 1.5, 1.4};
+    const double gamma[] = {0.7, 1.6, 1.45};  // iteration 1 padded: γ below the best cost
+    for (int i = 0; i < 3; ++i) {
+      CrossEntropyStatistics s;
+      s.iteration = i;
+      s.bestCost = best[i];
+      s.eliteThreshold = gamma[i];
+      s.infeasible = i == 0;
+      chart.addIteration(s);
+    }
+    QCOMPARE(chart.eliteSeries()->count(), 2);
+    QCOMPARE(chart.paddedSeries()->count(), 1);
+    QCOMPARE(chart.paddedSeries()->at(0), QPointF(1.0, 0.7));
+    QCOMPARE(chart.chart()->series().size(), 3);  // shown, with its legend entry
+    QVERIFY(chart.paddedSeries()->name().contains("padded"));
+    chart.setIterations(chart.iterations());  // rebuilt the same way
+    QCOMPARE(chart.paddedSeries()->count(), 1);
+    // Cost labels short enough for a narrow dock.
+    auto* axis = qobject_cast<QValueAxis*>(chart.chart()->axes(Qt::Vertical).first());
+    QCOMPARE(axis->labelFormat(), QStringLiteral("%.3g"));
+    screenshot(chart, "convergence-padded-narrow");
+    chart.setLogScale(true);  // the markers follow the new axis
+    QCOMPARE(chart.paddedSeries()->attachedAxes().size(), 2);
+    chart.setLogScale(false);
+    chart.clear();
+    QCOMPARE(chart.paddedSeries()->count(), 0);
+    QCOMPARE(chart.chart()->series().size(), 2);
+  }
+
   void convergenceChartDrawsIterations() {
     ConvergenceChart chart;
     chart.resize(500, 350);
@@ -359,7 +439,7 @@ class PlanningPanelsTest : public QObject {
     }
     QCOMPARE(static_cast<int>(chart.iterations().size()), 6);
     auto series = chart.chart()->series();
-    QCOMPARE(series.size(), 2);
+    QCOMPARE(series.size(), 2);  // best, γ (no padded iteration)
     auto* bestSeries = qobject_cast<QLineSeries*>(series[0]);
     auto* eliteSeries = qobject_cast<QLineSeries*>(series[1]);
     QCOMPARE(bestSeries->count(), 4);  // iterations 3…6
