@@ -22,6 +22,9 @@ struct ScenePalette {
   static constexpr QColor start{63, 207, 142};
   static constexpr QColor goal{167, 123, 255};
   static constexpr QColor path{255, 61, 154};              ///< the planned path
+  static constexpr QColor failedPath{255, 170, 40};        ///< a path that is no feasible plan
+  static constexpr QColor collidingPath{255, 40, 40};      ///< where it comes too close
+  static constexpr QColor stalePath{150, 150, 150};        ///< a plan for an earlier scene
   static constexpr QColor sample{176, 188, 204};           ///< a feasible CE sample
   static constexpr QColor infeasibleSample{208, 96, 96};   ///< an infeasible CE sample
   static constexpr QColor elite{180, 240, 60};             ///< the elite samples

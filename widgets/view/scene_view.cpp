@@ -218,6 +218,9 @@ void SceneView::setScenario(const scene::Scenario& scenario) {
     autoFit_ = true;
   }
   rebuildStaticGeometry();
+  if (newSource || framedPoints_.empty()) {
+    framedPoints_ = fitPoints_;  // an edit of the same scenario does not reframe
+  }
   update();
   for (const auto& [index, message] : failures) {
     emit meshLoadFailed(index, message);
@@ -325,13 +328,10 @@ void SceneView::setPlan(const planner::SampledTrajectory& trajectory,
   trajectory_ = trajectory;
   planLayout_.emplace(layout);
   hasPlan_ = !trajectory_.points.empty();
-  auto path = std::make_shared<LineData>();
-  path->reserveSegments(trajectory_.points.size());
-  for (std::size_t k = 1; k < trajectory_.points.size(); ++k) {
-    path->addSegment(trajectory_.points[k - 1].state.x, trajectory_.points[k].state.x,
-                     rgba(ScenePalette::path), 3.5f);
-  }
-  pathLines_ = hasPlan_ ? path : nullptr;
+  planFeasible_ = true;
+  planStale_ = false;
+  planColliding_.clear();
+  rebuildPathLines();
 
   double peak = 0.0;
   const auto& thrusters = layout.thrusters();
@@ -346,13 +346,62 @@ void SceneView::setPlan(const planner::SampledTrajectory& trajectory,
   plumeGain_ = peak > 1e-9 ? 1.0 / std::min(peak, 1.0) : 1.0;
   playbackTime_ = planStartTime();
   rebuildStaticGeometry();
+  framedPoints_ = fitPoints_;  // a plan arriving is framed with the scene
   update();
+}
+
+void SceneView::rebuildPathLines() {
+  if (!hasPlan_) {
+    pathLines_.reset();
+    return;
+  }
+  auto path = std::make_shared<LineData>();
+  path->reserveSegments(trajectory_.points.size());
+  const QColor base = planStale_      ? ScenePalette::stalePath
+                      : planFeasible_ ? ScenePalette::path
+                                      : ScenePalette::failedPath;
+  auto colliding = [this](std::size_t k) {
+    return k < planColliding_.size() && planColliding_[k] != 0;
+  };
+  for (std::size_t k = 1; k < trajectory_.points.size(); ++k) {
+    const bool hit = !planFeasible_ && (colliding(k - 1) || colliding(k));
+    path->addSegment(trajectory_.points[k - 1].state.x, trajectory_.points[k].state.x,
+                     rgba(hit && !planStale_ ? ScenePalette::collidingPath : base),
+                     hit ? 6.0f : (planStale_ ? 2.0f : 3.5f));
+  }
+  pathLines_ = path;
+}
+
+void SceneView::setPlanFeasibility(bool feasible, std::vector<char> colliding) {
+  planFeasible_ = feasible;
+  planColliding_ = std::move(colliding);
+  rebuildPathLines();
+  update();
+}
+
+void SceneView::setPlanStale(bool stale) {
+  if (stale == planStale_) {
+    return;
+  }
+  planStale_ = stale;
+  rebuildPathLines();
+  update();
+}
+
+void SceneView::setSceneProblems(const QStringList& problems) {
+  if (problems != sceneProblems_) {
+    sceneProblems_ = problems;
+    update();
+  }
 }
 
 void SceneView::clearPlan() {
   trajectory_ = {};
   planLayout_.reset();
   hasPlan_ = false;
+  planFeasible_ = true;
+  planStale_ = false;
+  planColliding_.clear();
   pathLines_.reset();
   plumeGain_ = 1.0;
   playbackTime_ = 0.0;
@@ -627,7 +676,8 @@ OrbitCamera SceneView::camera(QSize size) const {
     return camera_;
   }
   OrbitCamera c = camera_;
-  c.fit(fitPoints_, static_cast<double>(size.width()) / size.height());
+  c.fit(framedPoints_.empty() ? fitPoints_ : framedPoints_,
+        static_cast<double>(size.width()) / size.height());
   c.sceneRadius = camera_.sceneRadius;
   return c;
 }
@@ -649,12 +699,14 @@ void SceneView::setCamera(const OrbitCamera& camera) {
 
 void SceneView::fitToScene() {
   autoFit_ = true;
+  framedPoints_ = fitPoints_;
   update();
 }
 
 void SceneView::setStandardView(StandardView view) {
   camera_.setStandardView(view);
   autoFit_ = true;
+  framedPoints_ = fitPoints_;
   update();
 }
 
@@ -1361,7 +1413,19 @@ void SceneView::paintOverlay(QPainter& painter, QSize viewport) const {
                                              ? QStringLiteral("goal pose")
                                              : QStringLiteral("goal (attitude free)")});
   if (hasPlan_) {
-    entries.push_back({ScenePalette::path, QStringLiteral("planned path")});
+    if (planStale_) {
+      entries.push_back(
+          {ScenePalette::stalePath, QStringLiteral("path planned for an earlier scene")});
+    } else if (planFeasible_) {
+      entries.push_back({ScenePalette::path, QStringLiteral("planned path")});
+    } else {
+      entries.push_back(
+          {ScenePalette::failedPath, QStringLiteral("best sample: NOT a feasible plan")});
+      if (std::count(planColliding_.begin(), planColliding_.end(), 1) > 0) {
+        entries.push_back(
+            {ScenePalette::collidingPath, QStringLiteral("where it collides or comes too close")});
+      }
+    }
     if (planLayout_ && !planLayout_->thrusters().empty()) {
       entries.push_back(
           {ScenePalette::plume,
@@ -1426,8 +1490,16 @@ void SceneView::paintOverlay(QPainter& painter, QSize viewport) const {
   };
   addInfo(QString::fromStdString(scenario_.name.empty() ? std::string("scenario") : scenario_.name),
           ScenePalette::text);
-  for (const QString& p : problemSummaries_) {
+  for (const QString& p : problemSummaries_ + sceneProblems_) {
     addInfo(p, ScenePalette::warning);
+  }
+  if (hasPlan_ && planStale_) {
+    addInfo(QStringLiteral("Plan out of date: the scene changed since it was planned (F5 "
+                           "plans again)"),
+            ScenePalette::warning);
+  } else if (hasPlan_ && !planFeasible_) {
+    addInfo(QStringLiteral("Not a feasible plan: the best sample breaks a constraint"),
+            ScenePalette::warning);
   }
   if (iteration_) {
     const planner::CrossEntropyStatistics& st = iteration_->statistics;
@@ -1472,9 +1544,14 @@ void SceneView::paintOverlay(QPainter& painter, QSize viewport) const {
     }
   }
   // Beside the legend, or under it when the view is too narrow.
+  // Under it also when a line (the iteration summary, a problem) would be cut beside it.
   double infoTop = 10;
   int infoWidth = static_cast<int>(panel.left()) - 20;
-  if (infoWidth < 220) {
+  int widest = 0;
+  for (const QString& line : info) {
+    widest = std::max(widest, fm.horizontalAdvance(line) + 4);
+  }
+  if (infoWidth < 220 || (widest > infoWidth && infoWidth < viewport.width() - 20)) {
     infoTop = panel.bottom() + 6;
     infoWidth = viewport.width() - 20;
   }

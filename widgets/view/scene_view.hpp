@@ -57,7 +57,8 @@ struct DrawList;
 ///
 /// The camera fits the scene automatically (on the first scenario, a scenario from another
 /// file, fitToScene() and setStandardView()) and keeps fitting it when the widget is
-/// resized or a plan arrives, until the user orbits, pans or zooms.
+/// resized or a plan arrives, until the user orbits, pans or zooms. Edits of the same
+/// scenario do not reframe it (F fits again).
 class SceneView : public QOpenGLWidget {
   Q_OBJECT
 
@@ -85,6 +86,21 @@ class SceneView : public QOpenGLWidget {
   void setPlan(const planner::SampledTrajectory& trajectory, const planner::ThrusterLayout& layout);
   void clearPlan();
   bool hasPlan() const { return hasPlan_; }
+  /// How the plan shown is drawn and labelled: `feasible` false (a failed or stopped
+  /// run's best sample) draws it orange, its points flagged in `colliding` (one per
+  /// trajectory point, as PlanResult::colliding) red and bold, and labels it "not a
+  /// feasible plan"; setPlan() resets it to feasible.
+  void setPlanFeasibility(bool feasible, std::vector<char> colliding = {});
+  bool planFeasible() const { return planFeasible_; }
+  /// A plan made for a scene that has changed since is drawn grey and labelled out of
+  /// date (until setPlanStale(false), e.g. after undoing back to that scene).
+  void setPlanStale(bool stale);
+  bool planStale() const { return planStale_; }
+  /// Problems of the scene found outside the view (e.g. "goal.position: the vehicle at
+  /// the goal intersects obstacle 'ball' by 0.25 m"), listed in the warning colour at the
+  /// top left until replaced.
+  void setSceneProblems(const QStringList& problems);
+  const QStringList& sceneProblems() const { return sceneProblems_; }
   /// First and last sample time of the plan (0, 0 without one), s.
   double planStartTime() const;
   double planEndTime() const;
@@ -211,6 +227,11 @@ class SceneView : public QOpenGLWidget {
   std::optional<planner::ThrusterLayout> planLayout_;
   bool hasPlan_ = false;
   std::shared_ptr<const LineData> pathLines_;
+  bool planFeasible_ = true;
+  bool planStale_ = false;
+  QStringList sceneProblems_;
+  std::vector<char> planColliding_;
+  void rebuildPathLines();
   double plumeGain_ = 1.0;
   double playbackTime_ = 0.0;
 
@@ -218,6 +239,9 @@ class SceneView : public QOpenGLWidget {
   std::shared_ptr<const LineData> iterationLines_;
 
   std::vector<Eigen::Vector3d> fitPoints_;  // what fitting keeps in view
+  // What the automatic fit frames: fitPoints_ as of the last new scenario, plan, Fit or
+  // standard view (an edit does not reframe; a resize keeps framing the same points).
+  std::vector<Eigen::Vector3d> framedPoints_;
   std::shared_ptr<const LineData> gridLines_;
   double gridStep_ = 0.1;
   double gridZ_ = 0.0;
