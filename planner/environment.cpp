@@ -38,6 +38,16 @@ void Environment::validate(const char* prefix) const {
       requireFinite(gravity[i], p + ".gravity[" + std::to_string(i) + "]");
     }
   }
+  requireNonNegative(viscousFriction, p + ".viscous_friction");
+  for (int i = 0; i < 3; ++i) {
+    requireFinite(tilt[i], p + ".tilt[" + std::to_string(i) + "]");
+  }
+  if (model != Model::None && viscousFriction != 0.0) {
+    throw InvalidInput(p + ".viscous_friction", "applies only to the model \"none\" (air table)");
+  }
+  if (model != Model::None && tilt.squaredNorm() != 0.0) {
+    throw InvalidInput(p + ".tilt", "applies only to the model \"none\" (air table)");
+  }
 }
 
 Eigen::Vector3d Environment::force(const Eigen::Vector3d& x, const Eigen::Vector3d& v,
@@ -51,7 +61,7 @@ Eigen::Vector3d Environment::force(const Eigen::Vector3d& x, const Eigen::Vector
     case Model::Gravity:
       return mass * gravity;
     case Model::None:
-      break;
+      return mass * (tilt - viscousFriction * v);
   }
   return Eigen::Vector3d::Zero();
 }
@@ -61,7 +71,10 @@ Eigen::Vector3d Environment::forceDerivative(const Eigen::Vector3d& xk, const Ei
   if (model == Model::Hcw) {
     return force(xk, xk1, mass);  // HCW is linear in (x, ẋ)
   }
-  return Eigen::Vector3d::Zero();  // constant or zero
+  if (model == Model::None) {
+    return -mass * viscousFriction * xk1;  // the tilt is constant
+  }
+  return Eigen::Vector3d::Zero();  // constant
 }
 
 Eigen::Vector3d Environment::torque(const Eigen::Matrix3d& R,

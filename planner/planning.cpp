@@ -11,6 +11,7 @@
 
 #include "planner/burn_plan.hpp"
 #include "planner/errors.hpp"
+#include "planner/planar.hpp"
 #include "planner/so3.hpp"
 
 namespace cubeplan::planner {
@@ -357,6 +358,8 @@ const char* toString(PlanMethod method) {
       return "inversion";
     case PlanMethod::BurnCoast:
       return "burn_coast";
+    case PlanMethod::Planar:
+      return "planar";
   }
   return "unknown";
 }
@@ -390,12 +393,16 @@ IterationPaths iterationPaths(const PlanningProblem& problem,
   // Every waypoint's coordinates start with its position: x_i, q_i (7 each) for the
   // spline methods, then T when the horizon is free; x_i (3 each) for burn–coast.
   const int m = problem.generator.waypoints;
-  const Eigen::Index stride = problem.layout.mode() == ActuationMode::Underactuated ? 3 : 7;
+  const Eigen::Index stride =
+      problem.planar || problem.layout.mode() == ActuationMode::Underactuated ? 3 : 7;
   auto polyline = [&](const Eigen::VectorXd& z) {
     Eigen::Matrix3Xd path(3, m + 2);
     path.col(0) = b.start.x;
     for (int i = 0; i < m; ++i) {
       path.col(i + 1) = z.segment<3>(stride * i);
+      if (problem.planar) {
+        path(2, i + 1) = b.start.x.z();  // planar samples are (x, y, θ)
+      }
     }
     path.col(m + 1) = b.goalPosition;
     return path;
@@ -480,6 +487,9 @@ int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, 
 Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer& observer,
           std::stop_token stop) {
   problem.validate();
+  if (problem.planar) {
+    return planPlanar(problem, observer, stop);
+  }
   if (problem.layout.mode() == ActuationMode::Underactuated) {
     return planBurnCoast(problem, observer, stop);
   }

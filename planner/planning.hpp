@@ -68,6 +68,9 @@ struct PlanningProblem {
   /// the workspace between and around them.
   double positionSpread = 0.0;
   double attitudeSpread = 0.3;  ///< of each quaternion component
+  /// Air table: plan in the plane z = start z with pose (x, y, θ) (planner/planar.hpp);
+  /// any layout that controls τ_z, f_x, f_y in both senses.
+  bool planar = false;
 
   /// InvalidInput naming the field; for a free horizon "horizon.min", "horizon.max" or
   /// "horizon.duration" (the guess).
@@ -78,8 +81,9 @@ enum class PlanStatus { Planned, NoFeasiblePlan, Cancelled };
 const char* toString(PlanStatus status);
 
 /// How a plan was made, from the layout's actuation mode: Proposition 1 (SingleAxis),
-/// dynamics inversion (FullyActuated) or burn–coast (Underactuated, planner/burn_plan.hpp).
-enum class PlanMethod { Flatness, Inversion, BurnCoast };
+/// dynamics inversion (FullyActuated) or burn–coast (Underactuated, planner/burn_plan.hpp);
+/// Planar for PlanningProblem::planar (planner/planar.hpp).
+enum class PlanMethod { Flatness, Inversion, BurnCoast, Planar };
 const char* toString(PlanMethod method);
 
 /// The result of planning: the best waypoints, their trajectory and controls.

@@ -181,6 +181,25 @@ void ThrusterLayout::analyse() {
     }
   }
 
+  // In-plane layouts: pairs of opposite columns, whose common thrust cancels.
+  opposite_.clear();
+  bool inPlane = !acs_.has_value() && nT > 0;
+  for (const Thruster& t : thrusters_) {
+    inPlane = inPlane && t.position.z() == 0.0 && t.direction.z() == 0.0;
+  }
+  if (inPlane) {
+    std::vector<char> used(static_cast<std::size_t>(nT), 0);
+    for (Eigen::Index i = 0; i < nT; ++i) {
+      for (Eigen::Index j = i + 1; j < nT && !used[static_cast<std::size_t>(i)]; ++j) {
+        if (!used[static_cast<std::size_t>(j)] &&
+            (B_.col(i) + B_.col(j)).norm() <= 1e-12 * (1.0 + B_.col(i).norm())) {
+          used[static_cast<std::size_t>(i)] = used[static_cast<std::size_t>(j)] = 1;
+          opposite_.emplace_back(static_cast<int>(i), static_cast<int>(j));
+        }
+      }
+    }
+  }
+
   // Mode.
   bool singleAxis = acs_.has_value() && nT > 0;
   if (singleAxis) {
@@ -425,6 +444,11 @@ bool ThrusterLayout::allocateInto(const WrenchVector& wrench, Eigen::Ref<Eigen::
         u[i] = std::max(u[i], 0.0);  // the binding entry, up to rounding
       }
     }
+  }
+  for (const auto& [i, j] : opposite_) {
+    const double d = u[i] - u[j];  // B u depends on the difference only
+    u[i] = std::max(d, 0.0);
+    u[j] = std::max(-d, 0.0);
   }
   bool inBounds = true;
   for (Eigen::Index i = 0; i < n; ++i) {

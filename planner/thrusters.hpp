@@ -5,6 +5,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace cubeplan::planner {
@@ -170,7 +171,10 @@ class ThrusterLayout {
   /// w; infeasible when its residual exceeds the tolerance (too large a wrench, or one
   /// outside the range of B).
   /// For SingleAxis layouts with thrusters on both senses, equal thrust on the two senses
-  /// is removed afterwards (it cancels), so only one sense fires at a time.
+  /// is removed afterwards (it cancels), so only one sense fires at a time. For an in-plane
+  /// layout (no ACS, every thruster at z = 0 pushing in the plane, e.g. airTable()) the
+  /// fast path also removes the common thrust of every pair of opposite columns (b_i = −b_j),
+  /// so at most one fan of such a pair fires; B u is unchanged.
   Allocation allocate(const WrenchVector& wrench) const;
 
   /// The same allocation written into `u` (actuatorCount() entries), without heap
@@ -198,7 +202,8 @@ class ThrusterLayout {
   ActuationMode mode_ = ActuationMode::Underactuated;
   Eigen::Vector3d axis_ = Eigen::Vector3d::Zero();
   bool bidirectional_ = false;
-  bool decoupled_ = false;  // SingleAxis with at most one thruster per sense
+  bool decoupled_ = false;                     // SingleAxis with at most one thruster per sense
+  std::vector<std::pair<int, int>> opposite_;  // in-plane layouts: columns b_i = −b_j
   std::vector<std::string> limitations_;
 
   void analyse();

@@ -58,11 +58,43 @@ ScenarioProblem makePlanningProblem(const Scenario& s) {
       throw;
     }
   }
+  if (s.airTable) {
+    p.planar = true;
+    out.planarWorld = std::make_shared<const planner::PlanarWorld>(makePlanarWorld(s));
+    p.collision = out.planarWorld;
+    return out;
+  }
   if (!s.obstacles.empty()) {
     out.world = std::make_shared<const CollisionWorld>(buildCollisionWorld(s, &out.warnings));
     p.collision = out.world;
   }
   return out;
+}
+
+planner::PlanarWorld makePlanarWorld(const Scenario& s) {
+  const AirTableSpec& a = s.airTable.value();
+  std::vector<planner::PlanarShape> shapes;
+  for (const ObstacleSpec& o : s.obstacles) {
+    planner::PlanarShape sh;
+    sh.name = o.name;
+    sh.center = o.position.head<2>();
+    sh.dock = !a.dockTarget.empty() && o.name == a.dockTarget;
+    if (o.shape == ObstacleSpec::Shape::Sphere) {
+      sh.kind = planner::PlanarShape::Kind::Circle;
+      sh.radius = o.radius;
+    } else {
+      sh.kind = planner::PlanarShape::Kind::Polygon;
+      const Eigen::Matrix3d R = o.orientation.normalized().toRotationMatrix();
+      const double hx = 0.5 * o.size.x(), hy = 0.5 * o.size.y();
+      for (const auto& [sx, sy] : {std::pair{-1.0, -1.0}, {1.0, -1.0}, {1.0, 1.0}, {-1.0, 1.0}}) {
+        const Eigen::Vector3d c = o.position + R * Eigen::Vector3d(sx * hx, sy * hy, 0.0);
+        sh.vertices.push_back(c.head<2>());
+      }
+    }
+    shapes.push_back(std::move(sh));
+  }
+  return planner::PlanarWorld(a.center - 0.5 * a.size, a.center + 0.5 * a.size, a.puckRadius,
+                              std::move(shapes));
 }
 
 }  // namespace cubeplan::scene

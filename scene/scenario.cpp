@@ -20,6 +20,7 @@
 #include "planner/cross_entropy.hpp"
 #include "planner/errors.hpp"
 #include "planner/inversion.hpp"
+#include "planner/planar.hpp"
 #include "planner/so3.hpp"
 #include "planner/spline.hpp"
 #include "scene/atomic_file.hpp"
@@ -63,7 +64,7 @@ const char* toString(CostModel model) {
 }
 
 std::vector<std::string> thrusterPresetNames() {
-  return {"acs+z", "acs-x", "vacco", "t10"};
+  return {"acs+z", "acs-x", "vacco", "t10", "airtable"};
 }
 
 planner::ThrusterLayout VehicleSpec::layout() const {
@@ -79,11 +80,15 @@ planner::ThrusterLayout VehicleSpec::layout() const {
   if (thrusters == "t10") {
     return planner::ThrusterLayout::t10();
   }
+  if (thrusters == "airtable") {
+    return planner::ThrusterLayout::airTable();
+  }
   if (thrusters == "custom") {
     return planner::ThrusterLayout("custom", custom, customAcs, customMaxRate);
   }
-  throw InvalidInput("vehicle.thrusters", "unknown thruster layout \"" + thrusters +
-                                              "\" (expected acs+z, acs-x, vacco, t10 or custom)");
+  throw InvalidInput("vehicle.thrusters",
+                     "unknown thruster layout \"" + thrusters +
+                         "\" (expected acs+z, acs-x, vacco, t10, airtable or custom)");
 }
 
 // ---------------------------------------------------------------------------------------
@@ -590,7 +595,8 @@ VehicleSpec readVehicle(Context& c, const json& j) {
   if (v.thrusters != "custom" &&
       std::find(presets.begin(), presets.end(), v.thrusters) == presets.end()) {
     fail(c, o.at("thrusters"),
-         "expected one of \"acs+z\", \"acs-x\", \"vacco\", \"t10\", \"custom\", found " +
+         "expected one of \"acs+z\", \"acs-x\", \"vacco\", \"t10\", \"airtable\", \"custom\", "
+         "found " +
              jsonQuoted(v.thrusters));
   }
   if (v.thrusters == "custom") {
@@ -667,6 +673,8 @@ planner::Environment readEnvironment(Context& c, const json& j) {
   }
   e.orbitRate = o.number("orbit_rate", e.orbitRate);
   e.gravity = o.vector("gravity", e.gravity, "[gx, gy, gz] in m/s²");
+  e.viscousFriction = o.number("viscous_friction", e.viscousFriction);
+  e.tilt = o.vector("tilt", e.tilt, "[ax, ay, 0] in m/s², the in-plane gravity of the tilt");
   o.finish();
   try {
     e.validate("environment");
@@ -926,6 +934,94 @@ PlannerSpec readPlanner(Context& c, const json& j) {
   return p;
 }
 
+Eigen::Vector2d readPair(const Context& c, const json& v, const std::string& path,
+                         const std::string& what) {
+  if (!v.is_array() || v.size() != 2) {
+    fail(c, path, "expected an array of 2 numbers " + what + ", found " + found(v));
+  }
+  return Eigen::Vector2d(readNumber(c, v[0], path + "[0]"), readNumber(c, v[1], path + "[1]"));
+}
+
+AirTableSpec readAirTable(Context& c, const json& j) {
+  Object o(c, j, "air_table");
+  AirTableSpec a;
+  if (const json* v = o.optional("size")) {
+    a.size = readPair(c, *v, o.at("size"), "[dx, dy] in m");
+    if (!(a.size.x() > 0.0 && a.size.y() > 0.0)) {
+      fail(c, o.at("size"), "expected positive extents in m");
+    }
+  }
+  if (const json* v = o.optional("center")) {
+    a.center = readPair(c, *v, o.at("center"), "[x, y] in m");
+  }
+  a.puckRadius = o.positive("puck_radius", a.puckRadius, " (m)");
+  a.dockTarget = o.string("dock_target", "");
+  a.maxContactSpeed = o.positive("max_contact_speed", a.maxContactSpeed, " (m/s)");
+  o.finish();
+  return a;
+}
+
+// Planar mode: the obstacles must have a footprint, start and goal must lie on the table,
+// be planar, and the layout must control x, y and θ.
+void checkAirTable(const Context& c, const Scenario& s) {
+  const AirTableSpec& a = *s.airTable;
+  bool dockFound = a.dockTarget.empty();
+  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
+    const ObstacleSpec& o = s.obstacles[i];
+    if (o.shape == ObstacleSpec::Shape::Mesh) {
+      fail(c, index("obstacles", i) + ".shape",
+           "the air table takes spheres (pucks) and boxes (footprints), found a mesh");
+    }
+    if (o.shape == ObstacleSpec::Shape::Box &&
+        std::abs(o.orientation.normalized().toRotationMatrix()(2, 2) - 1.0) > 1e-9) {
+      fail(c, index("obstacles", i) + ".orientation",
+           "on the air table a box may only be turned about z");
+    }
+    dockFound = dockFound || o.name == a.dockTarget;
+  }
+  if (!dockFound) {
+    fail(c, "air_table.dock_target", "no obstacle is named " + jsonQuoted(a.dockTarget));
+  }
+  const Eigen::Vector2d lo = a.center - 0.5 * a.size, hi = a.center + 0.5 * a.size;
+  auto onTable = [&](const Vector3d& x, const char* field) {
+    if (x.x() - a.puckRadius < lo.x() || x.x() + a.puckRadius > hi.x() ||
+        x.y() - a.puckRadius < lo.y() || x.y() + a.puckRadius > hi.y()) {
+      std::ostringstream m;
+      m << "outside the air table: the puck (radius " << a.puckRadius << " m) at (" << x.x() << ", "
+        << x.y() << ") must lie within x ∈ [" << lo.x() << ", " << hi.x() << "], y ∈ [" << lo.y()
+        << ", " << hi.y() << "] m";
+      fail(c, field, m.str());
+    }
+  };
+  onTable(s.start.x, "start.position");
+  onTable(s.goal.position, "goal.position");
+  if (!a.dockTarget.empty() && s.goal.velocity.norm() > a.maxContactSpeed) {
+    std::ostringstream m;
+    m << "the contact speed " << s.goal.velocity.norm()
+      << " m/s exceeds air_table.max_contact_speed = " << a.maxContactSpeed << " m/s";
+    fail(c, "goal.velocity", m.str());
+  }
+  try {
+    planner::PlanningProblem p;
+    p.layout = s.vehicle.layout();
+    p.environment = s.environment;
+    p.boundary.start = s.start;
+    p.boundary.goalPosition = s.goal.position;
+    p.boundary.goalVelocity = s.goal.velocity;
+    p.boundary.goalRate = s.goal.angularVelocity;
+    p.goalAttitudeFree = !s.goal.orientation.has_value();
+    if (s.goal.orientation) {
+      p.boundary.goalAttitude = s.goal.orientation->normalized().toRotationMatrix();
+    }
+    if (s.horizon.free) {
+      p.freeHorizon = planner::HorizonRange{s.horizon.min, s.horizon.max};
+    }
+    planner::validatePlanar(p);
+  } catch (const InvalidInput& e) {
+    rethrow(c, e, "");
+  }
+}
+
 Scenario readScenario(Context& c, const json& root, const std::string& defaultName) {
   if (!root.is_object()) {
     fail(c, "", "expected a JSON object at the top level, found " + found(root));
@@ -988,6 +1084,9 @@ Scenario readScenario(Context& c, const json& root, const std::string& defaultNa
   if (const json* p = top.optional("planner")) {
     s.planner = readPlanner(c, *p);
   }
+  if (const json* a = top.optional("air_table")) {
+    s.airTable = readAirTable(c, *a);
+  }
   top.finish();
 
   // Cross-field checks, with the planner's own messages.
@@ -1015,6 +1114,9 @@ Scenario readScenario(Context& c, const json& root, const std::string& defaultNa
             {{"horizon", s.horizon.free ? "horizon.min" : "horizon.duration"},
              {"waypoints", "planner.waypoints"},
              {"control_step", "planner.control_step"}});
+  }
+  if (s.airTable) {
+    checkAirTable(c, s);
   }
   return s;
 }
@@ -1223,6 +1325,13 @@ nlohmann::ordered_json toJsonValue(const Scenario& s, const std::string& relativ
   j["environment"] = {{"model", s.environment.modelName()},
                       {"orbit_rate", finite(s.environment.orbitRate, "environment.orbit_rate")},
                       {"gravity", vec(s.environment.gravity, "environment.gravity")}};
+  if (s.environment.viscousFriction != 0.0) {
+    j["environment"]["viscous_friction"] =
+        finite(s.environment.viscousFriction, "environment.viscous_friction");
+  }
+  if (s.environment.tilt.squaredNorm() != 0.0) {
+    j["environment"]["tilt"] = vec(s.environment.tilt, "environment.tilt");
+  }
 
   ojson obstacles = ojson::array();
   for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
@@ -1315,6 +1424,20 @@ nlohmann::ordered_json toJsonValue(const Scenario& s, const std::string& relativ
   p["threads"] = s.planner.threads;
   p["control_step"] = finite(s.planner.controlStep, "planner.control_step");
   j["planner"] = p;
+  if (s.airTable) {
+    const AirTableSpec& a = *s.airTable;
+    ojson t = ojson::object();
+    t["size"] =
+        ojson::array({finite(a.size.x(), "air_table.size"), finite(a.size.y(), "air_table.size")});
+    t["center"] = ojson::array(
+        {finite(a.center.x(), "air_table.center"), finite(a.center.y(), "air_table.center")});
+    t["puck_radius"] = finite(a.puckRadius, "air_table.puck_radius");
+    if (!a.dockTarget.empty()) {
+      t["dock_target"] = a.dockTarget;
+    }
+    t["max_contact_speed"] = finite(a.maxContactSpeed, "air_table.max_contact_speed");
+    j["air_table"] = t;
+  }
   return j;
 }
 

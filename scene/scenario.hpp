@@ -49,7 +49,7 @@ struct ObstacleSpec {
 const char* toString(ObstacleSpec::Shape shape);
 
 struct VehicleSpec {
-  /// Thruster layout: "acs+z", "acs-x" (ACS±X), "vacco", "t10" (the presets of
+  /// Thruster layout: "acs+z", "acs-x" (ACS±X), "vacco", "t10", "airtable" (the presets of
   /// planner::ThrusterLayout) or "custom" (the three fields below).
   std::string thrusters = "acs+z";
   std::vector<planner::Thruster> custom;  ///< "custom": thrusters as written (body frame)
@@ -120,6 +120,19 @@ struct PlannerSpec {
   double controlStep = 0.5;    ///< h, s, > 0 and ≤ the horizon
 };
 
+/// The air table (planar mode, planner/planar.hpp): present → the scenario is planned in the
+/// plane z = start z with pose (x, y, θ). Obstacles are seen from above: a sphere is a puck
+/// (a circle of its radius), a box its footprint (its orientation must be a rotation about
+/// z); meshes are refused.
+struct AirTableSpec {
+  Eigen::Vector2d size{2.0, 1.5};                    ///< table extents along x, y, m (> 0)
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();  ///< table centre, frame x, y, m
+  double puckRadius = 0.1;  ///< the vehicle's circular footprint about its CoM, m (> 0)
+  std::string dockTarget;   ///< name of the obstacle the vehicle docks with (empty: none)
+  /// With a dock target: bound on the contact speed ‖goal.velocity‖, m/s (> 0).
+  double maxContactSpeed = 0.005;
+};
+
 struct Scenario {
   int version = kScenarioVersion;
   std::string name;  ///< default: the file name without extension
@@ -133,6 +146,7 @@ struct Scenario {
   ConstraintSpec constraints;
   CostSpec cost;
   PlannerSpec planner;
+  std::optional<AirTableSpec> airTable;  ///< "air_table": planar mode
   /// Where it was read from (loadScenario: the absolute path; parseScenario: the source
   /// name). Not written to files.
   std::string sourcePath;
