@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "app/plan_command.hpp"
+#include "app/testbed_run_command.hpp"
 #include "planner/errors.hpp"
 #include "planner/inversion.hpp"
 #include "planner/metrics.hpp"
@@ -72,6 +73,17 @@ Commands:
   check DIR
             Read DIR/trajectory.oem and DIR/attitude.aem back and compare every
             row with DIR/trajectory.csv (exit 4 if they disagree).
+  testbed run SCENARIO --sim [--seed S] [--seeds N] [--offset-pos M]
+            [--offset-deg D] --out DIR
+            Fly an air-table scenario in closed loop against the simulated puck
+            (lock-step clock): re-plan every 50 ms from the estimated state, fan
+            commands at 20 Hz. The start is offset by a seeded uniform draw within
+            ±M m in x and y and ±D degrees in theta. Writes DIR/telemetry.csv
+            (t,x,y,theta,vx,vy,omega and each fan's applied thrust: the simulator's
+            true state) and DIR/summary.json; --seeds N runs seeds S..S+N-1 into
+            DIR/seed-K/ and writes DIR/study.csv. Exit 4 when a run misses the
+            acceptance figures (docked within 1 cm and 2 deg, contact speed within
+            the scenario's bound, no collision, dV at most 1.3x the open loop's).
   verify    Generate the built-in example trajectory for each thruster system,
             compute its controls by inversion, execute them open loop with the
             equations of motion and report the metrics and the tracking error.
@@ -355,6 +367,9 @@ int main(int argc, char** argv) {
     }
     if (args[0] == "list") {
       return runList();
+    }
+    if (args[0] == "testbed" && args.size() > 1 && args[1] == "run") {
+      return runTestbedRun(args);
     }
     if (args[0] == "validate") {
       if (args.size() != 2) {

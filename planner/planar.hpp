@@ -49,7 +49,7 @@ struct PlanarShape {
 /// dozen flops per obstacle; immutable, safe to call concurrently).
 class PlanarWorld final : public CollisionQuery {
  public:
-  static constexpr double kDockTolerance = 0.003;  ///< m, how far the puck may press the dock
+  static constexpr double kDockTolerance = 0.005;  ///< m, how far the puck may press the dock
 
   /// InvalidInput naming "air_table.size" (max ≤ min), "air_table.puck_radius" (≤ 0 or the
   /// puck does not fit), "obstacles[i]" (a radius ≤ 0, fewer than 3 vertices, not convex

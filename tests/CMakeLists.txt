@@ -87,7 +87,7 @@ cli_exit(unknown_option 2 plan reconfiguration-t10 --out ${out}/x --bogus)
 # exported commands open loop (zero-order hold) from the first trajectory row and check
 # that the vehicle ends within the goal tolerances (1 cm, 1 mm/s).
 foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 reconfiguration-vacco
-        crater-acsz crater-t10)
+        crater-acsz crater-t10 airtable-docking airtable-obstacles)
   add_test(NAME cli.builtin.${s}.plan
            COMMAND cubeplan-cli plan ${s} --out ${out}/builtin-${s} --samples 300
                    --iterations 8 --seed 5)
@@ -181,3 +181,18 @@ cli_case(plots.help_documents_no_plots "--no-plots.*bench --study" --help)
 cli_case(plots.study_bad_samples_list "invalid input: --samples-list: .*'x'"
          bench --study --samples-list 30,x --out ${out}/x)
 cli_exit(plots.bench_study_option_needs_study 2 bench --placements 2)
+
+# The air table: bad planar input names the field (exit 3); the closed loop against the
+# simulated puck meets the acceptance figures for one offset seed.
+cli_exit(airtable_nonplanar 3 plan ${bad}/airtable-nonplanar.json --out ${out}/x)
+cli_case(airtable_nonplanar_message "start.orientation: not planar" plan
+         ${bad}/airtable-nonplanar.json --out ${out}/x)
+cli_exit(airtable_bad_layout 3 plan ${bad}/airtable-bad-layout.json --out ${out}/x)
+cli_case(airtable_bad_layout_message "vehicle.thrusters: the layout .ACS.Z. cannot control x, y and θ"
+         plan ${bad}/airtable-bad-layout.json --out ${out}/x)
+cli_exit(airtable_goal_off_table 3 plan ${bad}/airtable-goal-off-table.json --out ${out}/x)
+cli_case(airtable_goal_off_table_message "goal.position: outside the air table" plan
+         ${bad}/airtable-goal-off-table.json --out ${out}/x)
+cli_exit(testbed_run_needs_sim 2 testbed run airtable-docking --out ${out}/x)
+cli_case(testbed_run_docking "docked.*acceptance met" testbed run airtable-docking --sim --seed 3
+         --offset-pos 0.1 --offset-deg 20 --out ${out}/testbed-docking)
