@@ -181,6 +181,25 @@ void ThrusterLayout::analyse() {
     }
   }
 
+  // In-plane layouts: pairs of opposite columns, whose common thrust cancels.
+  opposite_.clear();
+  bool inPlane = !acs_.has_value() && nT > 0;
+  for (const Thruster& t : thrusters_) {
+    inPlane = inPlane && t.position.z() == 0.0 && t.direction.z() == 0.0;
+  }
+  if (inPlane) {
+    std::vector<char> used(static_cast<std::size_t>(nT), 0);
+    for (Eigen::Index i = 0; i < nT; ++i) {
+      for (Eigen::Index j = i + 1; j < nT && !used[static_cast<std::size_t>(i)]; ++j) {
+        if (!used[static_cast<std::size_t>(j)] &&
+            (B_.col(i) + B_.col(j)).norm() <= 1e-12 * (1.0 + B_.col(i).norm())) {
+          used[static_cast<std::size_t>(i)] = used[static_cast<std::size_t>(j)] = 1;
+          opposite_.emplace_back(static_cast<int>(i), static_cast<int>(j));
+        }
+      }
+    }
+  }
+
   // Mode.
   bool singleAxis = acs_.has_value() && nT > 0;
   if (singleAxis) {
@@ -426,6 +445,11 @@ bool ThrusterLayout::allocateInto(const WrenchVector& wrench, Eigen::Ref<Eigen::
       }
     }
   }
+  for (const auto& [i, j] : opposite_) {
+    const double d = u[i] - u[j];  // B u depends on the difference only
+    u[i] = std::max(d, 0.0);
+    u[j] = std::max(-d, 0.0);
+  }
   bool inBounds = true;
   for (Eigen::Index i = 0; i < n; ++i) {
     if (!(u[i] >= lower_[i] && u[i] <= upper_[i])) {
@@ -510,6 +534,20 @@ ThrusterLayout ThrusterLayout::t10() {
     t.push_back({"t" + std::to_string(k + 1), half * nrm - a * tangent - h * ez, -nrm, f, 0.0});
   }
   return ThrusterLayout("T10", std::move(t), std::nullopt, 0.5);
+}
+
+ThrusterLayout ThrusterLayout::airTable() {
+  const double fmax = 0.01;
+  const double fmin = 0.001;
+  const double a = 0.06;  // lever arm of the x fans
+  const double b = 0.05;
+  const Eigen::Vector3d ex = Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d ey = Eigen::Vector3d::UnitY();
+  std::vector<Thruster> t{
+      {"fan_px_l", {-b, a, 0.0}, ex, fmax, fmin}, {"fan_px_r", {-b, -a, 0.0}, ex, fmax, fmin},
+      {"fan_mx_l", {b, a, 0.0}, -ex, fmax, fmin}, {"fan_mx_r", {b, -a, 0.0}, -ex, fmax, fmin},
+      {"fan_py", {0.0, -b, 0.0}, ey, fmax, fmin}, {"fan_my", {0.0, b, 0.0}, -ey, fmax, fmin}};
+  return ThrusterLayout("AirTable-6", std::move(t), std::nullopt, 0.5);
 }
 
 Eigen::Matrix<double, 6, 1> wrenchOf(const ThrusterLayout& layout, const Eigen::VectorXd& u) {
