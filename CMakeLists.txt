@@ -36,6 +36,7 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d video
 find_package(mrpt-comms REQUIRED)
 find_package(mrpt-poses REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+find_package(ZLIB REQUIRED)  # crc32 of the vehicle link's frames
 # The faces (widgets/, the desktop application, the plots the command line writes).
 find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets OpenGL OpenGLWidgets Charts Svg Test)
 

@@ -11,5 +11,6 @@ target_include_directories(cubeplan_testbed PUBLIC ${PROJECT_SOURCE_DIR})
 # OpenCV: only the modules used (core, imgproc, imgcodecs, calib3d, videoio).
 target_link_libraries(cubeplan_testbed PUBLIC cubeplan::scene cubeplan::planner
                       PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d
-                      opencv_videoio mrpt::comms mrpt::poses OpenSSL::Crypto cubeplan_warnings)
+                      opencv_videoio mrpt::comms mrpt::poses OpenSSL::Crypto ZLIB::ZLIB
+                      Threads::Threads cubeplan_warnings)
 target_include_directories(cubeplan_testbed SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
