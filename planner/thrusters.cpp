@@ -512,6 +512,20 @@ ThrusterLayout ThrusterLayout::t10() {
   return ThrusterLayout("T10", std::move(t), std::nullopt, 0.5);
 }
 
+ThrusterLayout ThrusterLayout::airTable() {
+  const double fmax = 0.01;
+  const double fmin = 0.001;
+  const double a = 0.06;  // lever arm of the x fans
+  const double b = 0.05;
+  const Eigen::Vector3d ex = Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d ey = Eigen::Vector3d::UnitY();
+  std::vector<Thruster> t{
+      {"fan_px_l", {-b, a, 0.0}, ex, fmax, fmin}, {"fan_px_r", {-b, -a, 0.0}, ex, fmax, fmin},
+      {"fan_mx_l", {b, a, 0.0}, -ex, fmax, fmin}, {"fan_mx_r", {b, -a, 0.0}, -ex, fmax, fmin},
+      {"fan_py", {0.0, -b, 0.0}, ey, fmax, fmin}, {"fan_my", {0.0, b, 0.0}, -ey, fmax, fmin}};
+  return ThrusterLayout("AirTable-6", std::move(t), std::nullopt, 0.5);
+}
+
 Eigen::Matrix<double, 6, 1> wrenchOf(const ThrusterLayout& layout, const Eigen::VectorXd& u) {
   if (u.size() != layout.actuatorCount()) {
     throw InvalidInput("u", "has " + std::to_string(u.size()) + " entries but the layout has " +

@@ -69,6 +69,20 @@ const char* toString(ActuationMode mode);
 ///   Positive spanning: for any wrench w, u = B⁺w + c·1 satisfies B u = w and is ≥ 0 for
 ///   c ≥ max_i(−(B⁺w)_i); scaling w down makes u ≤ u_max too. Hence the thrust polytope
 ///   {B u | 0 ≤ u ≤ u_max} contains a neighbourhood of 0 in R⁶.
+/// - airTable(): the six-fan engineering model of the air-table testbed (paper §VII), for
+///   planar planning (planner/planar.hpp). Body frame: x, y in the table plane, z up, origin
+///   at the centre of mass (puck and cubesat together, about 1 kg); every fan at z = 0
+///   pushing in the plane, so B has rows τ_z, f_x, f_y only (in-plane rank 3, full rank 3
+///   of the 6-D B, mode Underactuated):
+///     fan_px_l at (−0.05, +0.06) and fan_px_r at (−0.05, −0.06) pushing +x,
+///     fan_mx_l at (+0.05, +0.06) and fan_mx_r at (+0.05, −0.06) pushing −x,
+///     fan_py at (0, −0.05) pushing +y, fan_my at (0, +0.05) pushing −y.
+///   f_x = u1 + u2 − u3 − u4, f_y = u5 − u6, τ_z = 0.06 (−u1 + u2 + u3 − u4): the pairs
+///   (px_l, mx_l), (px_r, mx_r), (py, my) have opposite columns, so each pair fires one fan
+///   at a time. Minimum thrust 1.0 mN (the paper's figure: below it a fan does not run),
+///   maximum 10 mN (our assumption for the ducted micro-fans; identify it on hardware),
+///   rate bound 0.5 rad/s. Peak accelerations at 1 kg: 0.02 m/s² along x (two fans),
+///   0.01 m/s² along y, 1.2 mN·m of torque.
 class ThrusterLayout {
  public:
   using WrenchVector = Eigen::Matrix<double, 6, 1>;  ///< [torque; force], body axes
@@ -88,6 +102,7 @@ class ThrusterLayout {
   static ThrusterLayout acsPlusMinusX();
   static ThrusterLayout vacco();
   static ThrusterLayout t10();
+  static ThrusterLayout airTable();
 
   const std::string& name() const { return name_; }
   /// The thrusters, with unit directions.
