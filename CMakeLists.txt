@@ -14,6 +14,7 @@ option(CUBEPLAN_BUILD_TESTS "Build the tests" ON)
 option(CUBEPLAN_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(CUBEPLAN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CUBEPLAN_WERROR "Treat warnings as errors" OFF)
+option(CUBEPLAN_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 
 add_library(cubeplan_warnings INTERFACE)
 target_compile_options(cubeplan_warnings INTERFACE -Wall -Wextra -Wpedantic)
@@ -54,6 +55,10 @@ endif()
 if(CUBEPLAN_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+
+if(CUBEPLAN_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 add_subdirectory(packaging)
