@@ -35,3 +35,9 @@ if(CUBEPLAN_GUI_SOURCES)
   target_link_libraries(cubeplan PRIVATE cubeplan_gui cubeplan_warnings)
   target_compile_definitions(cubeplan_gui PUBLIC CUBEPLAN_VERSION="${PROJECT_VERSION}")
 endif()
+
+# The simulated air-table vehicles behind the link server (testbed/vehicle_link).
+if(TARGET cubeplan_testbed)
+  add_executable(cubeplan-testbed-sim testbed_sim_main.cpp)
+  target_link_libraries(cubeplan-testbed-sim PRIVATE cubeplan::testbed cubeplan_warnings)
+endif()
