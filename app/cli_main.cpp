@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "app/fly_command.hpp"
 #include "app/plan_command.hpp"
 #include "planner/errors.hpp"
 #include "planner/inversion.hpp"
@@ -69,6 +70,17 @@ Commands:
             the first row of DIR/trajectory.csv with the scenario's equations of
             motion, and report how far from the goal it ends (exit 4 if outside
             the goal tolerances).
+  testbed fly DIR --connect HOST:PORT [--key FILE] [--out OUT] [--lockstep]
+            [--vehicle ID]
+            Fly DIR/commands.csv's fan columns through the vehicle link against a
+            vehicle or cubeplan-testbed-sim: connect (3 s timeout), ARM, stream the
+            commands at their rate with a 10 Hz heartbeat, DISARM at the end. Writes
+            OUT (default DIR/flight)/link.log (every frame, replayable),
+            telemetry.csv and summary.json (final error against plan.json's goal,
+            watchdog trips, CRC errors, rejected frames, round trip). --key: the
+            pre-shared HMAC key; --lockstep: the simulator runs with --lockstep.
+            Exit 4 when the link is lost, a command is rejected, the watchdog trips
+            or the vehicle ends outside the goal tolerances.
   check DIR
             Read DIR/trajectory.oem and DIR/attitude.aem back and compare every
             row with DIR/trajectory.csv (exit 4 if they disagree).
@@ -325,6 +337,42 @@ int main(int argc, char** argv) {
         return kExitUsage;
       }
       return runReplay(args[1]);
+    }
+    if (args[0] == "testbed" && args.size() >= 2 && args[1] == "fly") {
+      FlyOptions o;
+      for (OptionCursor c{args, 2}; !c.done(); ++c.i) {
+        const std::string& a = c.current();
+        if (a == "--connect") {
+          o.connect = c.value();
+        } else if (a == "--key") {
+          o.keyFile = c.value();
+        } else if (a == "--out") {
+          o.outDir = c.value();
+        } else if (a == "--lockstep") {
+          o.lockstep = true;
+        } else if (a == "--vehicle") {
+          o.vehicle = static_cast<int>(c.integer());
+        } else if (!a.empty() && a[0] == '-') {
+          std::fprintf(stderr, "cubeplan-cli testbed fly: unknown option '%s'\n", a.c_str());
+          return kExitUsage;
+        } else if (o.dir.empty()) {
+          o.dir = a;
+        } else {
+          std::fprintf(stderr, "cubeplan-cli testbed fly: more than one folder given\n");
+          return kExitUsage;
+        }
+      }
+      if (o.dir.empty() || o.connect.empty()) {
+        std::fputs(
+            "usage: cubeplan-cli testbed fly DIR --connect HOST:PORT [--key FILE] [--out OUT] "
+            "[--lockstep]\n",
+            stderr);
+        return kExitUsage;
+      }
+      if (o.vehicle < 0 || o.vehicle > 254) {
+        throw cp::InvalidInput("--vehicle", "must be 0..254");
+      }
+      return runTestbedFly(o);
     }
     if (args[0] == "check") {
       if (args.size() != 2) {

@@ -20,6 +20,13 @@ if(TARGET cubeplan_testbed)
   # The tests may call OpenCV directly to compare with its own results.
   cubeplan_add_test_room(testbed cubeplan::testbed opencv_core opencv_imgproc opencv_imgcodecs
                          opencv_calib3d)
+  # The link's acceptance tests run the simulator program and the command line.
+  if(TARGET test_testbed AND TARGET cubeplan-testbed-sim)
+    add_dependencies(test_testbed cubeplan-testbed-sim cubeplan-cli)
+    target_compile_definitions(test_testbed PRIVATE
+                               CUBEPLAN_TESTBED_SIM="$<TARGET_FILE:cubeplan-testbed-sim>"
+                               CUBEPLAN_CLI="$<TARGET_FILE:cubeplan-cli>")
+  endif()
 endif()
 
 # The command line as a user runs it.
