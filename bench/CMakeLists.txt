@@ -1,3 +1,5 @@
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(cubeplan_bench ${sources})
 target_link_libraries(cubeplan_bench PRIVATE cubeplan::planner benchmark::benchmark cubeplan_warnings)
+# bench_vpe.cpp: the LED pose estimation (testbed room).
+target_link_libraries(cubeplan_bench PRIVATE cubeplan::testbed)

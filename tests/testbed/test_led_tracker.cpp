@@ -1,0 +1,160 @@
+// The LED pose estimation on rendered frames: accuracy, centroids, identification,
+// clutter and occlusion, and "no pose" with the right reason for every bad frame.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <opencv2/calib3d.hpp>
+#include <random>
+
+#include "planner/so3.hpp"
+#include "testbed/led_renderer.hpp"
+#include "testbed/led_tracker.hpp"
+#include "testbed/led_trials.hpp"
+
+namespace tb = cubeplan::testbed;
+namespace so3 = cubeplan::planner::so3;
+
+namespace {
+
+tb::LedTrialOptions trials(int frames, double range, bool tracking) {
+  tb::LedTrialOptions o;
+  o.frames = frames;
+  o.range = range;
+  o.tracking = tracking;
+  o.render.centreJitter = 0.3;  // the acceptance set-up's 0.3 px noise on each centre
+  return o;
+}
+
+void print(const char* what, const tb::LedTrialStats& s) {
+  std::printf(
+      "%s: %d/%d found, wrong vehicle %d, wrong pose %d, lateral %.3f mm, depth %.3f mm, "
+      "rotation %.3f deg, centroid %.4f px (%d), NEES %.2f, within 2x %.3f, median %.2f ms, "
+      "p99 %.2f ms\n",
+      what, s.found, s.frames, s.wrongVehicle, s.wrongStatus, s.lateralRms * 1e3, s.depthRms * 1e3,
+      s.rotationRmsDeg, s.centroidRms, s.centroidSamples, s.meanNees, s.withinTwice,
+      tb::quantile(s.frameMs, 0.5), tb::quantile(s.frameMs, 0.99));
+}
+
+}  // namespace
+
+// Grunert's P3P on random triples: the true pose is among the solutions (but for
+// near-degenerate triples), every solution puts the points on their bearings, and every
+// valid solution of OpenCV's AP3P is among ours (but for near-degenerate triples).
+TEST(LedP3P, FindsTheTruePoseAndOpenCvsSolutions) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int truthFound = 0, compared = 0, unmatched = 0;
+  const int trials = 500;
+  for (int trial = 0; trial < trials; ++trial) {
+    std::array<Eigen::Vector3d, 3> X;
+    for (auto& x : X)
+      x = 0.05 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const Eigen::Matrix3d R = so3::exp(Eigen::Vector3d(u(rng), u(rng), u(rng)));
+    const Eigen::Vector3d t(0.2 * u(rng), 0.2 * u(rng), 1.0 + 0.5 * u(rng));
+    std::array<Eigen::Vector3d, 3> f;
+    std::vector<cv::Point3d> obj;
+    std::vector<cv::Point2d> img;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const Eigen::Vector3d p = R * X[i] + t;
+      f[i] = p.normalized();
+      obj.emplace_back(X[i].x(), X[i].y(), X[i].z());
+      img.emplace_back(p.x() / p.z(), p.y() / p.z());
+    }
+    auto onBearings = [&](const Eigen::Matrix3d& Rs, const Eigen::Vector3d& ts, double tol) {
+      for (std::size_t i = 0; i < 3; ++i)
+        if ((Rs * X[i] + ts).normalized().cross(f[i]).norm() > tol)
+          return false;
+      return true;
+    };
+    std::array<Eigen::Matrix3d, 4> Rs;
+    std::array<Eigen::Vector3d, 4> ts;
+    const int n = tb::solveP3P(X, f, Rs, ts);
+    bool found = false;
+    for (std::size_t k = 0; k < static_cast<std::size_t>(n); ++k) {
+      EXPECT_TRUE(onBearings(Rs[k], ts[k], 1e-6)) << "trial " << trial << " solution " << k;
+      EXPECT_NEAR((Rs[k].transpose() * Rs[k] - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-12);
+      found = found || ((ts[k] - t).norm() < 1e-6 && so3::angleBetween(Rs[k], R) < 1e-6);
+    }
+    truthFound += found ? 1 : 0;
+    std::vector<cv::Mat> rv, tv;
+    const int m =
+        cv::solveP3P(obj, img, cv::Matx33d::eye(), cv::noArray(), rv, tv, cv::SOLVEPNP_AP3P);
+    for (std::size_t j = 0; j < static_cast<std::size_t>(m); ++j) {
+      cv::Matx33d Rc;
+      cv::Rodrigues(rv[j], Rc);
+      Eigen::Matrix3d Re;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c)
+          Re(r, c) = Rc(r, c);
+      const Eigen::Vector3d tc(tv[j].at<double>(0), tv[j].at<double>(1), tv[j].at<double>(2));
+      if (!onBearings(Re, tc, 1e-7))
+        continue;  // AP3P's own inexact or spurious solutions
+      bool matched = false;
+      for (std::size_t k = 0; k < static_cast<std::size_t>(n); ++k)
+        matched = matched || (ts[k] - tc).norm() < 1e-4 * tc.norm();
+      unmatched += matched ? 0 : 1;
+      ++compared;
+    }
+  }
+  EXPECT_GE(truthFound, trials * 99 / 100);
+  EXPECT_GT(compared, trials);
+  // Near-degenerate triples (points almost equidistant from the camera) have clusters of
+  // nearly equal solutions, where matching one by one is ill-posed.
+  EXPECT_LE(unmatched, compared / 100);
+}
+
+TEST(LedTracker, AccuracyAtOneMetre) {
+  const tb::LedTrialStats s = tb::runLedTrials(trials(300, 1.0, true));
+  print("1 m", s);
+  EXPECT_EQ(s.found, s.frames);
+  EXPECT_EQ(s.wrongStatus, 0);
+  EXPECT_LE(s.lateralRms, 0.5e-3);
+  EXPECT_LE(s.depthRms, 4e-3);
+  EXPECT_LE(s.rotationRmsDeg, 0.5);
+}
+
+TEST(LedTracker, AccuracyAtTwoMetres) {
+  const tb::LedTrialStats s = tb::runLedTrials(trials(300, 2.0, true), {2e-3, 15e-3, 1.0});
+  print("2 m", s);
+  EXPECT_GE(s.found, s.frames - 3);
+  EXPECT_EQ(s.wrongStatus, 0);
+  EXPECT_LE(s.depthRms, 15e-3);
+  EXPECT_LE(s.rotationRmsDeg, 1.0);
+}
+
+TEST(LedTracker, CentroidError) {
+  tb::LedTrialOptions o = trials(100, 1.0, true);
+  o.render.centreJitter = 0.0;
+  const tb::LedTrialStats s = tb::runLedTrials(o);
+  print("centroid", s);
+  EXPECT_GT(s.centroidSamples, 1000);
+  EXPECT_LE(s.centroidRms, 0.05);
+}
+
+TEST(LedTracker, IdentifiesAmongThreePatterns) {
+  tb::LedTrialOptions o = trials(150, 1.0, false);
+  o.patterns = 3;
+  const tb::LedTrialStats s = tb::runLedTrials(o);
+  print("identification", s);
+  EXPECT_EQ(s.wrongVehicle, 0);
+  EXPECT_GE(s.found, s.frames - 1);
+  EXPECT_EQ(s.wrongStatus, 0);
+}
+
+TEST(LedTracker, ClutterAndOcclusion) {
+  tb::LedTrialOptions o = trials(150, 1.0, false);
+  o.patterns = 2;
+  o.render.spuriousBlobs = 2;
+  o.render.randomOccluded = 1;
+  const tb::LedTrialStats s = tb::runLedTrials(o);
+  print("clutter", s);
+  EXPECT_EQ(s.wrongVehicle, 0);
+  EXPECT_EQ(s.wrongStatus, 0);
+  // The right vehicle in at least 99 % of the frames, its errors within twice the limits.
+  EXPECT_GE(s.found, s.frames * 99 / 100);
+  EXPECT_LE(s.lateralRms, 2 * 0.5e-3);
+  EXPECT_LE(s.depthRms, 2 * 4e-3);
+  EXPECT_LE(s.rotationRmsDeg, 2 * 0.5);
+}
