@@ -1,0 +1,370 @@
+#include "testbed/camera_file.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <sstream>
+
+#include "scene/atomic_file.hpp"
+
+namespace cubeplan::testbed {
+
+namespace {
+
+bool finite(double v) {
+  return std::isfinite(v);
+}
+
+std::string number(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string list(const std::vector<double>& values) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < values.size(); ++i)
+    s += (i ? ", " : "") + number(values[i]);
+  return s + "]";
+}
+
+void validateOrThrow(const std::string& path, const CameraModel& camera) {
+  try {
+    validateCamera(camera);
+  } catch (const std::invalid_argument& e) {
+    throw CameraFileError(path, e.what());
+  }
+}
+
+void writeAtomically(const std::string& path, const std::string& text) {
+  try {
+    scene::writeFileAtomically(path, text);
+  } catch (const scene::FileWriteError& e) {
+    throw CameraFileError(path, std::string("cannot write: ") + e.what());
+  }
+}
+
+cv::Mat toMat(const Eigen::Matrix3d& K) {
+  cv::Mat m(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      m.at<double>(r, c) = K(r, c);
+  return m;
+}
+
+std::string localTime() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&t, &tm);
+  char buf[64];
+  std::strftime(buf, sizeof buf, "%c", &tm);
+  return buf;
+}
+
+std::string readText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw CameraFileError(path, "cannot open the file (missing or unreadable)");
+  std::ostringstream s;
+  s << in.rdbuf();
+  if (in.bad())
+    throw CameraFileError(path, "cannot read the file");
+  return s.str();
+}
+
+cv::FileNode required(const cv::FileStorage& fs, const std::string& path,
+                      const std::string& field) {
+  cv::FileNode n = fs[field];
+  if (n.isNone())
+    throw CameraFileError(path, field + ": required field is missing");
+  return n;
+}
+
+int readInt(const cv::FileStorage& fs, const std::string& path, const std::string& field) {
+  const cv::FileNode n = required(fs, path, field);
+  if (!n.isInt())
+    throw CameraFileError(path, field + ": expected an integer");
+  return static_cast<int>(n);
+}
+
+double numberOf(const cv::FileNode& n, const std::string& path, const std::string& field) {
+  if (!n.isInt() && !n.isReal())
+    throw CameraFileError(path, field + ": expected a number");
+  return static_cast<double>(n);
+}
+
+/// An OpenCV matrix node (!!opencv-matrix) as doubles, row-major.
+std::vector<double> readOpenCvMatrix(const cv::FileNode& n, const std::string& path,
+                                     const std::string& field, int* rows, int* cols) {
+  cv::Mat m;
+  try {
+    n >> m;
+  } catch (const cv::Exception& e) {
+    throw CameraFileError(path, field + ": not a valid matrix (" + e.err + ")");
+  }
+  if (m.empty())
+    throw CameraFileError(path, field + ": not a valid matrix");
+  if (m.channels() != 1)
+    throw CameraFileError(path, field + ": expected a single-channel matrix");
+  m.convertTo(m, CV_64F);
+  *rows = m.rows;
+  *cols = m.cols;
+  std::vector<double> v(m.begin<double>(), m.end<double>());
+  return v;
+}
+
+/// A ROS matrix node {rows, cols, data}.
+std::vector<double> readRosMatrix(const cv::FileNode& n, const std::string& path,
+                                  const std::string& field, int* rows, int* cols) {
+  if (!n.isMap())
+    throw CameraFileError(path, field + ": expected a map with rows, cols and data");
+  for (const char* key : {"rows", "cols", "data"})
+    if (n[key].isNone())
+      throw CameraFileError(path, field + "." + key + ": required field is missing");
+  if (!n["rows"].isInt() || !n["cols"].isInt())
+    throw CameraFileError(path, field + ": rows and cols must be integers");
+  *rows = static_cast<int>(n["rows"]);
+  *cols = static_cast<int>(n["cols"]);
+  const cv::FileNode data = n["data"];
+  if (!data.isSeq())
+    throw CameraFileError(path, field + ".data: expected a list of numbers");
+  if (*rows < 0 || *cols < 0 ||
+      static_cast<std::size_t>(*rows) * static_cast<std::size_t>(*cols) != data.size())
+    throw CameraFileError(path, field + ".data: has " + std::to_string(data.size()) +
+                                    " numbers, rows × cols = " + std::to_string(*rows) + " × " +
+                                    std::to_string(*cols));
+  std::vector<double> v;
+  int i = 0;
+  for (const auto& e : data)
+    v.push_back(numberOf(e, path, field + ".data[" + std::to_string(i++) + "]"));
+  return v;
+}
+
+Eigen::Matrix3d toK(const std::vector<double>& v, int rows, int cols, const std::string& path) {
+  if (rows != 3 || cols != 3)
+    throw CameraFileError(path, "camera_matrix: expected 3 × 3, found " + std::to_string(rows) +
+                                    " × " + std::to_string(cols));
+  Eigen::Matrix3d K;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      K(r, c) = v[static_cast<std::size_t>(r * 3 + c)];
+  return K;
+}
+
+}  // namespace
+
+void validateCamera(const CameraModel& camera) {
+  if (camera.width <= 0)
+    throw std::invalid_argument("image_width: must be a positive number of pixels");
+  if (camera.height <= 0)
+    throw std::invalid_argument("image_height: must be a positive number of pixels");
+  const Eigen::Matrix3d& K = camera.K;
+  if (!K.allFinite())
+    throw std::invalid_argument("camera_matrix: every element must be a finite number");
+  if (!(K(0, 0) > 0.0) || !(K(1, 1) > 0.0))
+    throw std::invalid_argument("camera_matrix: fx and fy must be positive");
+  if (K(1, 0) != 0.0 || K(2, 0) != 0.0 || K(2, 1) != 0.0 || K(2, 2) != 1.0)
+    throw std::invalid_argument(
+        "camera_matrix: expected [fx s cx; 0 fy cy; 0 0 1] (a pinhole camera matrix)");
+  const std::size_t n = camera.distortion.size();
+  if (n != 0 && n != 4 && n != 5 && n != 8 && n != 12 && n != 14)
+    throw std::invalid_argument("distortion_coefficients: " + std::to_string(n) +
+                                " coefficients; OpenCV's model takes 0, 4, 5, 8, 12 or 14");
+  for (std::size_t i = 0; i < n; ++i)
+    if (!finite(camera.distortion[i]))
+      throw std::invalid_argument("distortion_coefficients: coefficient " + std::to_string(i) +
+                                  " is not a finite number");
+}
+
+void writeOpenCvCameraFile(const std::string& path, const CameraModel& camera,
+                           const CalibrationRecord& record) {
+  validateOrThrow(path, camera);
+  if (!record.perViewRms.empty() && !record.extrinsics.empty() &&
+      record.perViewRms.size() != record.extrinsics.size())
+    throw CameraFileError(path,
+                          "per_view_reprojection_errors and extrinsic_parameters: "
+                          "different numbers of views");
+  std::string text;
+  try {
+    cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+    fs << "calibration_time"
+       << (record.calibrationTime.empty() ? localTime() : record.calibrationTime);
+    fs << "nframes"
+       << static_cast<int>(std::max(record.perViewRms.size(), record.extrinsics.size()));
+    fs << "image_width" << camera.width;
+    fs << "image_height" << camera.height;
+    fs << "board_width" << record.boardWidth;
+    fs << "board_height" << record.boardHeight;
+    fs << "square_size" << record.squareSize;
+    if (record.flags & cv::CALIB_FIX_ASPECT_RATIO)
+      fs << "aspectRatio" << record.aspectRatio;
+    if (record.flags != 0) {
+      // The sample's comment spelling the flags out.
+      std::string names;
+      const std::pair<int, const char*> known[] = {
+          {cv::CALIB_USE_INTRINSIC_GUESS, "+use_intrinsic_guess"},
+          {cv::CALIB_FIX_ASPECT_RATIO, "+fix_aspectRatio"},
+          {cv::CALIB_FIX_PRINCIPAL_POINT, "+fix_principal_point"},
+          {cv::CALIB_ZERO_TANGENT_DIST, "+zero_tangent_dist"},
+          {cv::CALIB_FIX_K3, "+fix_k3"},
+          {cv::CALIB_RATIONAL_MODEL, "+rational_model"}};
+      for (const auto& [bit, name] : known)
+        if (record.flags & bit)
+          names += name;
+      if (!names.empty())
+        fs.writeComment("flags: " + names);
+    }
+    fs << "flags" << record.flags;
+    fs << "camera_matrix" << toMat(camera.K);
+    cv::Mat D(static_cast<int>(camera.distortion.size()), 1, CV_64F);
+    for (std::size_t i = 0; i < camera.distortion.size(); ++i)
+      D.at<double>(static_cast<int>(i)) = camera.distortion[i];
+    if (camera.distortion.empty())
+      D = cv::Mat::zeros(5, 1, CV_64F);
+    fs << "distortion_coefficients" << D;
+    fs << "avg_reprojection_error" << record.rms;
+    if (!record.perViewRms.empty())
+      fs << "per_view_reprojection_errors" << cv::Mat(record.perViewRms, true);
+    if (!record.extrinsics.empty()) {
+      cv::Mat e(static_cast<int>(record.extrinsics.size()), 6, CV_64F);
+      for (int r = 0; r < e.rows; ++r)
+        for (int c = 0; c < 6; ++c)
+          e.at<double>(r, c) =
+              record.extrinsics[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
+      fs.writeComment("a set of 6-tuples (rotation vector + translation vector) for each view");
+      fs << "extrinsic_parameters" << e;
+    }
+    text = fs.releaseAndGetString();
+  } catch (const cv::Exception& e) {
+    throw CameraFileError(path, std::string("cannot encode the camera: ") + e.err);
+  }
+  writeAtomically(path, text);
+}
+
+void writeRosCameraInfo(const std::string& path, const CameraModel& camera) {
+  validateOrThrow(path, camera);
+  std::vector<double> D = camera.distortion;
+  std::string model;
+  if (D.size() <= 5) {
+    D.resize(5, 0.0);
+    model = "plumb_bob";
+  } else if (D.size() <= 8) {
+    D.resize(8, 0.0);
+    model = "rational_polynomial";
+  } else {
+    throw CameraFileError(path, "distortion_coefficients: " + std::to_string(D.size()) +
+                                    " coefficients cannot be written as ROS camera_info "
+                                    "(plumb_bob takes 5, rational_polynomial 8)");
+  }
+  for (char ch : camera.name)
+    if (ch == '\n' || ch == '\r' || ch == '"' || ch == '\\')
+      throw CameraFileError(path,
+                            "camera_name: must not contain quotes, backslashes or "
+                            "line breaks");
+  Eigen::Matrix3d Kp = camera.K;
+  try {
+    const cv::Mat ncm = cv::getOptimalNewCameraMatrix(toMat(camera.K), cv::Mat(D, true),
+                                                      cv::Size(camera.width, camera.height), 0.0);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        Kp(r, c) = ncm.at<double>(r, c);
+  } catch (const cv::Exception& e) {
+    throw CameraFileError(path, std::string("projection_matrix: ") + e.err);
+  }
+  std::vector<double> Kv, Pv;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      Kv.push_back(camera.K(r, c));
+      Pv.push_back(Kp(r, c));
+    }
+    Pv.push_back(0.0);
+  }
+  std::string t;
+  t += "image_width: " + std::to_string(camera.width) + "\n";
+  t += "image_height: " + std::to_string(camera.height) + "\n";
+  t += "camera_name: \"" + camera.name + "\"\n";
+  t += "camera_matrix:\n  rows: 3\n  cols: 3\n  data: " + list(Kv) + "\n";
+  t += "distortion_model: " + model + "\n";
+  t += "distortion_coefficients:\n  rows: 1\n  cols: " + std::to_string(D.size()) +
+       "\n  data: " + list(D) + "\n";
+  t += "rectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n";
+  t += "projection_matrix:\n  rows: 3\n  cols: 4\n  data: " + list(Pv) + "\n";
+  writeAtomically(path, t);
+}
+
+CameraModel readCameraFile(const std::string& path, CameraFileFormat* format) {
+  // OpenCV 4.6 refuses YAML without a "%YAML" directive, which ROS files lack: it is
+  // added in memory (so a parse error's line number is two above the file's).
+  std::string text = readText(path);
+  if (text.rfind("%YAML", 0) != 0)
+    text = "%YAML:1.0\n---\n" + text;
+  cv::FileStorage fs;
+  try {
+    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+  } catch (const cv::Exception& e) {
+    throw CameraFileError(path, "not a valid YAML camera file (" + e.err + ")");
+  }
+  if (!fs.isOpened())
+    throw CameraFileError(path, "not a valid YAML camera file");
+
+  CameraModel camera;
+  camera.width = readInt(fs, path, "image_width");
+  camera.height = readInt(fs, path, "image_height");
+  const cv::FileNode km = required(fs, path, "camera_matrix");
+  const bool opencv = km.isMap() && !km["dt"].isNone();
+  if (format)
+    *format = opencv ? CameraFileFormat::OpenCv : CameraFileFormat::Ros;
+  int rows = 0, cols = 0;
+  if (opencv) {
+    const std::vector<double> k = readOpenCvMatrix(km, path, "camera_matrix", &rows, &cols);
+    camera.K = toK(k, rows, cols, path);
+    const cv::FileNode dn = required(fs, path, "distortion_coefficients");
+    if (dn.isMap() && !dn["dt"].isNone()) {
+      camera.distortion = readOpenCvMatrix(dn, path, "distortion_coefficients", &rows, &cols);
+      if (rows != 1 && cols != 1)
+        throw CameraFileError(path, "distortion_coefficients: expected a row or column vector");
+    } else {
+      throw CameraFileError(path, "distortion_coefficients: expected an !!opencv-matrix");
+    }
+    if (const cv::FileNode name = fs["camera_name"]; name.isString())
+      camera.name = static_cast<std::string>(name);
+  } else {
+    const std::vector<double> k = readRosMatrix(km, path, "camera_matrix", &rows, &cols);
+    camera.K = toK(k, rows, cols, path);
+    const cv::FileNode name = fs["camera_name"];
+    if (name.isString())
+      camera.name = static_cast<std::string>(name);
+    std::string model = "plumb_bob";
+    if (const cv::FileNode m = fs["distortion_model"]; !m.isNone()) {
+      if (!m.isString())
+        throw CameraFileError(path, "distortion_model: expected a name");
+      model = static_cast<std::string>(m);
+    }
+    if (model != "plumb_bob" && model != "rational_polynomial")
+      throw CameraFileError(path, "distortion_model: '" + model +
+                                      "' is not supported (plumb_bob or rational_polynomial; "
+                                      "a fisheye camera needs another model)");
+    camera.distortion = readRosMatrix(required(fs, path, "distortion_coefficients"), path,
+                                      "distortion_coefficients", &rows, &cols);
+    if (rows != 1 && cols != 1)
+      throw CameraFileError(path, "distortion_coefficients: expected a row or column vector");
+    const std::size_t n = camera.distortion.size();
+    if (model == "plumb_bob" && n != 4 && n != 5 && n != 0)
+      throw CameraFileError(path,
+                            "distortion_coefficients: plumb_bob takes 5 coefficients, "
+                            "found " +
+                                std::to_string(n));
+    if (model == "rational_polynomial" && n != 8)
+      throw CameraFileError(path,
+                            "distortion_coefficients: rational_polynomial takes 8 "
+                            "coefficients, found " +
+                                std::to_string(n));
+  }
+  validateOrThrow(path, camera);
+  return camera;
+}
+
+}  // namespace cubeplan::testbed
