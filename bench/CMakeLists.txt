@@ -1,9 +1,5 @@
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(NOT TARGET cubeplan_testbed)
-  list(FILTER sources EXCLUDE REGEX "bench_receding_horizon\\.cpp$")
-endif()
 add_executable(cubeplan_bench ${sources})
-target_link_libraries(cubeplan_bench PRIVATE cubeplan::planner benchmark::benchmark cubeplan_warnings)
-if(TARGET cubeplan_testbed)
-  target_link_libraries(cubeplan_bench PRIVATE cubeplan::testbed)
-endif()
+# The engine's benchmarks and the testbed's (LED pose estimation, link, re-planning).
+target_link_libraries(cubeplan_bench PRIVATE cubeplan::planner cubeplan::testbed
+                      benchmark::benchmark cubeplan_warnings)
