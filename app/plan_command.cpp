@@ -463,11 +463,30 @@ int runReplay(const std::string& dir) {
     }
     p = end + (*end == ',' ? 1 : 0);
   }
-  planner::State x;
-  x.x = Eigen::Vector3d(v[1], v[2], v[3]);
-  x.v = Eigen::Vector3d(v[4], v[5], v[6]);
-  x.R = planner::so3::fromQuaternion(Eigen::Quaterniond(v[7], v[8], v[9], v[10]));
-  x.w = Eigen::Vector3d(v[11], v[12], v[13]);
+  // The plan must start where the vehicle is: its first row against the scenario's start.
+  planner::State first;
+  first.x = Eigen::Vector3d(v[1], v[2], v[3]);
+  first.v = Eigen::Vector3d(v[4], v[5], v[6]);
+  first.R = planner::so3::fromQuaternion(Eigen::Quaterniond(v[7], v[8], v[9], v[10]));
+  first.w = Eigen::Vector3d(v[11], v[12], v[13]);
+  constexpr double kStartAttitude = 0.1;   // deg
+  constexpr double kStartRate = 1e-5;      // rad/s
+  constexpr double kStartPosition = 1e-6;  // m (and m/s): the rows hold 12 digits
+  constexpr double kFinalRate = 1e-4;      // rad/s
+  constexpr double kFinalAttitude = 0.5;   // deg
+  const double deg = 180.0 / std::numbers::pi;
+  const double startAngle = planner::so3::angleBetween(first.R, s.start.R) * deg;
+  const double startRate = (first.w - s.start.w).norm();
+  const double startPos = std::max((first.x - s.start.x).norm(), (first.v - s.start.v).norm());
+  const bool startOk =
+      startAngle <= kStartAttitude && startRate <= kStartRate && startPos <= kStartPosition;
+  std::printf(
+      "plan start against the scenario start: attitude %.3g deg (tolerance %g), rate %.3e rad/s "
+      "(tolerance %g), position/velocity %.3e: %s\n",
+      startAngle, kStartAttitude, startRate, kStartRate, startPos,
+      startOk ? "starts at the start state" : "START MISMATCH");
+  // Executed open loop from the scenario's own start state.
+  planner::State x = s.start;
   const planner::CommandSequence seq = planner::parseCommandsCsv(readText(d / "commands.csv"));
   const planner::Integrator integrator(s.vehicle.body, s.environment);
   for (std::size_t k = 0; k + 1 < seq.t.size(); ++k) {
@@ -483,7 +502,23 @@ int runReplay(const std::string& dir) {
       "(tolerance %g), velocity error %.3e m/s (tolerance %g): %s\n",
       seq.t.size(), dx, s.goal.positionTolerance, dv, s.goal.velocityTolerance,
       ok ? "goal reached" : "GOAL MISSED");
-  return ok ? kExitOk : kExitCheckFailed;
+  const double dw = (x.w - s.goal.angularVelocity).norm();
+  const bool rateOk = dw <= kFinalRate;
+  bool attitudeOk = true;
+  if (s.goal.orientation) {
+    const double angle =
+        planner::so3::angleBetween(x.R, s.goal.orientation->normalized().toRotationMatrix()) * deg;
+    attitudeOk = angle <= kFinalAttitude;
+    std::printf(
+        "  final rate error %.3e rad/s (tolerance %g), attitude %.3g deg from the goal's "
+        "(tolerance %g): %s\n",
+        dw, kFinalRate, angle, kFinalAttitude,
+        rateOk && attitudeOk ? "at the goal attitude and rate" : "GOAL ATTITUDE OR RATE MISSED");
+  } else {
+    std::printf("  final rate error %.3e rad/s (tolerance %g; goal attitude free): %s\n", dw,
+                kFinalRate, rateOk ? "at the goal rate" : "GOAL RATE MISSED");
+  }
+  return ok && startOk && rateOk && attitudeOk ? kExitOk : kExitCheckFailed;
 }
 
 int runCheck(const std::string& dir) {

@@ -57,6 +57,22 @@ Metrics computeMetrics(const TrajectoryGenerator& generator, const SampledTrajec
   return out;
 }
 
+void accumulate(Metrics& total, const Metrics& piece) {
+  total.deltaV += piece.deltaV;
+  total.angularMomentumChange += piece.angularMomentumChange;
+  total.fuel += piece.fuel;
+  total.duration += piece.duration;
+  total.peakThrust = std::max(total.peakThrust, piece.peakThrust);
+  total.peakTorque = std::max(total.peakTorque, piece.peakTorque);
+  total.peakRate = std::max(total.peakRate, piece.peakRate);
+  total.peakSpeed = std::max(total.peakSpeed, piece.peakSpeed);
+  total.allocationFailures += piece.allocationFailures;
+  total.thrustViolations += piece.thrustViolations;
+  total.torqueViolations += piece.torqueViolations;
+  total.rateViolations += piece.rateViolations;
+  total.singularSamples += piece.singularSamples;
+}
+
 RescaleResult smallestFeasibleHorizon(const Vehicle& vehicle, const Environment& environment,
                                       const ThrusterLayout& layout,
                                       const BoundaryConditions& boundary, GeneratorOptions options,

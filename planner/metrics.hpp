@@ -30,6 +30,10 @@ struct Metrics {
 
 Metrics computeMetrics(const TrajectoryGenerator& generator, const SampledTrajectory& trajectory);
 
+/// Adds the metrics of the next piece of a plan to `total`: integrals, durations and
+/// counts add up, peaks are the larger.
+void accumulate(Metrics& total, const Metrics& piece);
+
 /// Result of time rescaling.
 struct RescaleResult {
   double horizon = 0.0;   ///< the smallest horizon found for which every bound holds

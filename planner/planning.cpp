@@ -1,6 +1,7 @@
 #include "planner/planning.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -9,6 +10,7 @@
 #include <limits>
 #include <string>
 
+#include "planner/attitude_phases.hpp"
 #include "planner/burn_plan.hpp"
 #include "planner/errors.hpp"
 #include "planner/so3.hpp"
@@ -96,23 +98,66 @@ class HorizonGrid {
   double lo_, hi_;  // whole numbers, as doubles
 };
 
+// The pieces of one sampled plan: start slew, thrust phase, end slew (the slews empty
+// for layouts without attitude phases). Each piece includes both of its ends.
+struct PlanPieces {
+  std::array<const SampledTrajectory*, 3> pieces{};
+  int count = 0;
+  int pointCount() const {
+    int n = 0;
+    for (int i = 0; i < count; ++i) {
+      n += static_cast<int>(pieces[static_cast<std::size_t>(i)]->points.size());
+    }
+    return n;
+  }
+};
+
+Metrics piecewiseMetrics(const TrajectoryGenerator& gen, const PlanPieces& pp) {
+  Metrics total;
+  for (int i = 0; i < pp.count; ++i) {
+    accumulate(total, computeMetrics(gen, *pp.pieces[static_cast<std::size_t>(i)]));
+  }
+  return total;
+}
+
 class WaypointEvaluator final : public SampleEvaluator {
  public:
   WaypointEvaluator(const PlanningProblem& p, const TrajectoryGenerator& g,
-                    const AccelerationBounds& a)
-      : problem_(p), gen_(g), accel_(a) {}
+                    const AttitudePhases& phases, const AccelerationBounds& a)
+      : problem_(p), gen_(g), phases_(phases), accel_(a) {}
 
   Evaluation evaluate(const Eigen::VectorXd& z) override {
     decodeWaypoints(z, positions_, attitudes_);
     gen_.generate(positions_, attitudes_, motion_, traj_);
-    const Metrics m = computeMetrics(gen_, traj_);
-    return score(problem_, gen_, traj_, m, accel_);
+    const PlanPieces pp = pieces();
+    const Metrics m = piecewiseMetrics(gen_, pp);
+    return score(problem_, gen_, pp, m, accel_);
   }
 
+  // Samples the phases of the motion just generated into traj_ and lists the pieces.
+  PlanPieces pieces() {
+    PlanPieces pp;
+    if (!phases_.active()) {
+      pp.pieces[0] = &traj_;
+      pp.count = 1;
+      return pp;
+    }
+    phases_.fit(traj_.points.front(), traj_.points.back(), curves_);
+    phases_.sampleStart(curves_, start_);
+    phases_.sampleEnd(curves_, end_);
+    pp.pieces = {&start_, &traj_, &end_};
+    pp.count = 3;
+    return pp;
+  }
+
+  const Motion& motion() const { return motion_; }
+  const PhaseCurves& curves() const { return curves_; }
+  const SampledTrajectory& thrustPhase() const { return traj_; }
+
   static Evaluation score(const PlanningProblem& problem, const TrajectoryGenerator& gen,
-                          const SampledTrajectory& traj, const Metrics& m,
+                          const PlanPieces& pieces, const Metrics& m,
                           const AccelerationBounds& accel) {
-    const auto n = static_cast<double>(traj.points.size());
+    const auto n = static_cast<double>(pieces.pointCount());
     const PlanningConstraints& c = problem.constraints;
     const double maxRate = std::min(c.maxRate, gen.layout().maxRate());
     // Violation: the fraction of samples breaking each constraint plus how far the
@@ -121,47 +166,52 @@ class WaypointEvaluator final : public SampleEvaluator {
         (m.allocationFailures + m.thrustViolations + m.torqueViolations + m.singularSamples) / n;
     int rateBad = 0, speedBad = 0, coneBad = 0;
     double rateExcess = 0.0, speedExcess = 0.0, coneExcess = 0.0;
-    for (const TrajectoryPoint& p : traj.points) {
-      const double w = p.state.w.norm();
-      if (w > maxRate) {
-        ++rateBad;
-        rateExcess = std::max(rateExcess, w / maxRate - 1.0);
-      }
-      const double s = p.state.v.norm();
-      if (s > c.maxSpeed) {
-        ++speedBad;
-        speedExcess = std::max(speedExcess, s / c.maxSpeed - 1.0);
-      }
-      if (c.fieldOfView) {
-        const double g = c.fieldOfView->axis.dot(p.state.R * c.fieldOfView->sensor) -
-                         std::cos(c.fieldOfView->halfAngle);
-        if (g < 0.0) {
-          ++coneBad;
-          coneExcess = std::max(coneExcess, -g);
+    for (int i = 0; i < pieces.count; ++i) {
+      for (const TrajectoryPoint& p : pieces.pieces[static_cast<std::size_t>(i)]->points) {
+        const double w = p.state.w.norm();
+        if (w > maxRate) {
+          ++rateBad;
+          rateExcess = std::max(rateExcess, w / maxRate - 1.0);
         }
-      }
-      if (c.keepOut) {
-        const double g =
-            std::cos(c.keepOut->halfAngle) - c.keepOut->axis.dot(p.state.R * c.keepOut->sensor);
-        if (g < 0.0) {
-          ++coneBad;
-          coneExcess = std::max(coneExcess, -g);
+        const double s = p.state.v.norm();
+        if (s > c.maxSpeed) {
+          ++speedBad;
+          speedExcess = std::max(speedExcess, s / c.maxSpeed - 1.0);
+        }
+        if (c.fieldOfView) {
+          const double g = c.fieldOfView->axis.dot(p.state.R * c.fieldOfView->sensor) -
+                           std::cos(c.fieldOfView->halfAngle);
+          if (g < 0.0) {
+            ++coneBad;
+            coneExcess = std::max(coneExcess, -g);
+          }
+        }
+        if (c.keepOut) {
+          const double g =
+              std::cos(c.keepOut->halfAngle) - c.keepOut->axis.dot(p.state.R * c.keepOut->sensor);
+          if (g < 0.0) {
+            ++coneBad;
+            coneExcess = std::max(coneExcess, -g);
+          }
         }
       }
     }
     violation += (rateBad + speedBad + coneBad) / n + rateExcess + speedExcess + coneExcess;
     // Collision checks are the expensive part: only for samples that pass the rest.
     if (violation <= 0.0 && problem.collision) {
-      const double fext = problem.environment.model == Environment::Model::None
-                              ? 0.0
-                              : 2.0 *
-                                    problem.environment
-                                        .force(traj.points.front().state.x,
-                                               traj.points.front().state.v, gen.vehicle().mass)
-                                        .norm() /
-                                    gen.vehicle().mass;
-      const int hits = countCollisions(*problem.collision, traj, c.clearance,
-                                       accel.linear + fext + 1e-6, accel.angular);
+      const TrajectoryPoint& front = pieces.pieces[0]->points.front();
+      const double fext =
+          problem.environment.model == Environment::Model::None
+              ? 0.0
+              : 2.0 *
+                    problem.environment.force(front.state.x, front.state.v, gen.vehicle().mass)
+                        .norm() /
+                    gen.vehicle().mass;
+      int hits = 0;
+      for (int i = 0; i < pieces.count; ++i) {
+        hits += countCollisions(*problem.collision, *pieces.pieces[static_cast<std::size_t>(i)],
+                                c.clearance, accel.linear + fext + 1e-6, accel.angular);
+      }
       violation += hits / n + (hits > 0 ? 1.0 : 0.0);
     }
     Evaluation e;
@@ -171,16 +221,19 @@ class WaypointEvaluator final : public SampleEvaluator {
         double sum = 0.0;
         const int nThr = static_cast<int>(gen.layout().thrusters().size());
         const bool acs = gen.layout().acs().has_value();
-        auto integrand = [&](int k) {
-          double v = traj.commands.col(k).head(nThr).sum();
-          if (acs) {
-            v += traj.commands.col(k).tail(3).norm();
+        for (int i = 0; i < pieces.count; ++i) {
+          const SampledTrajectory& traj = *pieces.pieces[static_cast<std::size_t>(i)];
+          auto integrand = [&](int k) {
+            double v = traj.commands.col(k).head(nThr).sum();
+            if (acs) {
+              v += traj.commands.col(k).tail(3).norm();
+            }
+            return v;
+          };
+          for (std::size_t k = 1; k < traj.points.size(); ++k) {
+            sum += 0.5 * (traj.points[k].t - traj.points[k - 1].t) *
+                   (integrand(static_cast<int>(k)) + integrand(static_cast<int>(k) - 1));
           }
-          return v;
-        };
-        for (std::size_t k = 1; k < traj.points.size(); ++k) {
-          sum += 0.5 * (traj.points[k].t - traj.points[k - 1].t) *
-                 (integrand(static_cast<int>(k)) + integrand(static_cast<int>(k) - 1));
         }
         e.cost = sum;
         break;
@@ -198,12 +251,36 @@ class WaypointEvaluator final : public SampleEvaluator {
  private:
   const PlanningProblem& problem_;
   const TrajectoryGenerator& gen_;
+  const AttitudePhases& phases_;
   AccelerationBounds accel_;
   Eigen::Matrix3Xd positions_;
   std::vector<Matrix3d> attitudes_;
   Motion motion_;
   SampledTrajectory traj_;
+  PhaseCurves curves_;
+  SampledTrajectory start_, end_;
 };
+
+// Appends `piece` to `out` with its times shifted by `offset`, without its last point
+// when `dropLast` (the next piece starts there with the control that holds from then).
+void appendPiece(SampledTrajectory& out, const SampledTrajectory& piece, double offset,
+                 bool dropLast) {
+  const auto n = static_cast<Eigen::Index>(piece.points.size()) - (dropLast ? 1 : 0);
+  const Eigen::Index before = out.commands.cols();
+  Eigen::MatrixXd commands(piece.commands.rows(), before + n);
+  if (before > 0) {
+    commands.leftCols(before) = out.commands;
+  }
+  commands.rightCols(n) = piece.commands.leftCols(n);
+  out.commands = std::move(commands);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    TrajectoryPoint p = piece.points[static_cast<std::size_t>(k)];
+    p.t += offset;
+    out.points.push_back(p);
+    out.allocationOk.push_back(piece.allocationOk[static_cast<std::size_t>(k)]);
+  }
+  out.singular = out.singular || piece.singular;
+}
 
 // The optimizer's ranking: feasible before infeasible; feasible by cost, infeasible by
 // violation, then cost (NaN violations and non-finite costs rank last, as there).
@@ -487,8 +564,14 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
   if (problem.goalAttitudeFree && problem.layout.mode() != ActuationMode::SingleAxis) {
     boundary.goalAttitude = boundary.start.R;  // hold the attitude: no reason to turn
   }
+  // Single-axis layouts: slews before the first burn and after arrival (attitude_phases.hpp);
+  // the spline motion runs between the coasted start and the state that coasts onto the goal.
+  const auto phases = std::make_shared<const AttitudePhases>(
+      problem.vehicle, problem.environment, problem.layout, boundary, problem.goalAttitudeFree,
+      problem.generator.controlStep);
+  const BoundaryConditions& thrustBoundary = phases->thrustBoundary();
   auto gen = std::make_shared<const TrajectoryGenerator>(
-      problem.vehicle, problem.environment, problem.layout, boundary, problem.generator);
+      problem.vehicle, problem.environment, problem.layout, thrustBoundary, problem.generator);
 
   checkStartAndGoal(problem, boundary.goalAttitude);
 
@@ -499,7 +582,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
   CrossEntropyProblem ce;
   ce.initialMean = encodeWaypoints(positions, attitudes);
   const int m = problem.generator.waypoints;
-  const double span = (boundary.goalPosition - boundary.start.x).norm();
+  const double span = (thrustBoundary.goalPosition - thrustBoundary.start.x).norm();
   const double sigma =
       problem.positionSpread > 0.0 ? problem.positionSpread : 0.5 * std::max(0.5, span);
   Eigen::VectorXd diag(7 * m);
@@ -526,9 +609,10 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       accelerationBounds(problem.vehicle, problem.layout,
                          std::min(problem.constraints.maxRate, problem.layout.maxRate()));
   const PlanningProblem* pp = &problem;
-  auto evaluatorsFor = [pp, accel](const TrajectoryGenerator* g) {
-    return [pp, g, accel]() -> std::unique_ptr<SampleEvaluator> {
-      return std::make_unique<WaypointEvaluator>(*pp, *g, accel);
+  const AttitudePhases* ph = phases.get();
+  auto evaluatorsFor = [pp, ph, accel](const TrajectoryGenerator* g) {
+    return [pp, g, ph, accel]() -> std::unique_ptr<SampleEvaluator> {
+      return std::make_unique<WaypointEvaluator>(*pp, *g, *ph, accel);
     };
   };
 
@@ -556,7 +640,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     Evaluation best;  // of bestZ over grid.at(bestIndex)
     long bestIndex = index;
     TrajectoryGenerator searchModel = *gen;  // moved along T by the line searches
-    WaypointEvaluator search(problem, searchModel, accel);
+    WaypointEvaluator search(problem, searchModel, *phases, accel);
     if (stop.stop_requested()) {
       out.optimizerStatus = CrossEntropyStatus::Cancelled;
     }
@@ -564,7 +648,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       GeneratorOptions o = problem.generator;
       o.horizon = grid.at(index);
       const TrajectoryGenerator model(problem.vehicle, problem.environment, problem.layout,
-                                      boundary, o);
+                                      thrustBoundary, o);
       ce.makeEvaluator = evaluatorsFor(&model);
       CrossEntropySettings settings = problem.optimizer;
       settings.maxIterations = (remaining + stages - s - 1) / (stages - s);
@@ -645,7 +729,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     GeneratorOptions o = problem.generator;  // the model at the chosen horizon
     o.horizon = grid.at(bestIndex);
     gen = std::make_shared<const TrajectoryGenerator>(problem.vehicle, problem.environment,
-                                                      problem.layout, boundary, o);
+                                                      problem.layout, thrustBoundary, o);
   }
   out.generator = gen;
   if (bestZ.size() == 0) {
@@ -655,10 +739,25 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     return out;
   }
   decodeWaypoints(bestZ, out.waypoints, out.waypointAttitudes);
-  gen->generate(out.waypoints, out.waypointAttitudes, out.motion, out.trajectory);
-  out.timeline = makeSplineMotion(gen, out.motion);
-  out.metrics = computeMetrics(*gen, out.trajectory);
-  const Evaluation e = WaypointEvaluator::score(problem, *gen, out.trajectory, out.metrics, accel);
+  WaypointEvaluator realised(problem, *gen, *phases, accel);
+  const Evaluation e = realised.evaluate(bestZ);
+  out.motion = realised.motion();
+  const PlanPieces pieces = realised.pieces();
+  out.metrics = piecewiseMetrics(*gen, pieces);
+  if (phases->active()) {
+    out.timeline = makePhasedMotion(gen, out.motion, phases, realised.curves());
+    out.trajectory = SampledTrajectory{};
+    out.trajectory.branch = realised.thrustPhase().branch;
+    double offset = 0.0;
+    for (int i = 0; i < pieces.count; ++i) {
+      const SampledTrajectory& piece = *pieces.pieces[static_cast<std::size_t>(i)];
+      appendPiece(out.trajectory, piece, offset, i + 1 < pieces.count);
+      offset += piece.points.back().t - piece.points.front().t;
+    }
+  } else {
+    out.timeline = makeSplineMotion(gen, out.motion);
+    out.trajectory = realised.thrustPhase();
+  }
   out.cost = e.cost;
   out.violation = e.violation;
   if (problem.collision) {

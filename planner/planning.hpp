@@ -91,15 +91,21 @@ struct Plan {
   CrossEntropyStatus optimizerStatus = CrossEntropyStatus::NoFeasible;
   Eigen::Matrix3Xd waypoints;
   std::vector<Eigen::Matrix3d> waypointAttitudes;  ///< empty for BurnCoast
-  /// The motion and its controls at any t ∈ [0, T], whatever the method: what exports,
-  /// checks and views use. Null when no plan was found.
+  /// The motion and its controls at any t of the whole plan, whatever the method: what
+  /// exports, checks and views use. It starts at the start state and ends at the goal's
+  /// (single-axis layouts: start slew, thrust phase, end slew; attitude_phases.hpp).
+  /// Null when no plan was found.
   std::shared_ptr<const PlannedMotion> timeline;
-  /// Flatness and Inversion only (null / empty for BurnCoast): the model at the plan's
-  /// horizon: options().horizon is T, the chosen one when the horizon is free (also
-  /// metrics.duration and the time of the last trajectory point).
+  /// Flatness and Inversion only (null / empty for BurnCoast): the model of the thrust
+  /// phase at the plan's horizon: options().horizon is T, the chosen one when the horizon
+  /// is free. Without attitude phases (fully actuated) T is also metrics.duration and the
+  /// time of the last trajectory point; with them the plan lasts t_s + T + t_e.
   std::shared_ptr<const TrajectoryGenerator> generator;
-  Motion motion;  ///< exact motion and controls at any t ∈ [0, T] (refers to *generator)
-  /// Sampled at the control step h (states, body wrench, actuator commands).
+  /// Exact motion and controls of the thrust phase at local t ∈ [0, T] (refers to
+  /// *generator; starts at timeline time t_s).
+  Motion motion;
+  /// The whole plan sampled at the control step h (states, body wrench, actuator
+  /// commands), as timeline.
   SampledTrajectory trajectory;
   Metrics metrics;
   double cost = std::numeric_limits<double>::infinity();

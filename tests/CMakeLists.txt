@@ -84,8 +84,9 @@ cli_exit(start_inside_obstacle 3 plan ${bad}/start-inside.json --out ${out}/x)
 cli_exit(unknown_option 2 plan reconfiguration-t10 --out ${out}/x --bogus)
 
 # Every plannable built-in scenario: plan with a small sample count, then execute the
-# exported commands open loop (zero-order hold) from the first trajectory row and check
-# that the vehicle ends within the goal tolerances (1 cm, 1 mm/s).
+# exported commands open loop (zero-order hold) from the scenario's start state and check
+# that the plan starts there (0.1 deg, 1e-5 rad/s) and the vehicle ends within the goal
+# tolerances (1 cm, 1 mm/s) at the goal rate (1e-4 rad/s; attitude 0.5 deg where given).
 foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 reconfiguration-vacco
         crater-acsz crater-t10)
   add_test(NAME cli.builtin.${s}.plan
@@ -95,12 +96,27 @@ foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 reconfig
                        PASS_REGULAR_EXPRESSION "planned after 8 iterations")
   add_test(NAME cli.builtin.${s}.replay COMMAND cubeplan-cli replay ${out}/builtin-${s})
   set_tests_properties(cli.builtin.${s}.replay PROPERTIES FIXTURES_REQUIRED plan-${s}
-                       PASS_REGULAR_EXPRESSION "goal reached")
+                       PASS_REGULAR_EXPRESSION
+                       "starts at the start state.*goal reached.*: at the goal (rate|attitude and rate)")
+  cli_exit(builtin.${s}.replay 0 replay ${out}/builtin-${s})
+  set_tests_properties(cli.builtin.${s}.replay.exit_code PROPERTIES FIXTURES_REQUIRED plan-${s})
   # The CCSDS files (trajectory.oem, attitude.aem) parse and carry trajectory.csv's rows.
   add_test(NAME cli.builtin.${s}.ccsds COMMAND cubeplan-cli check ${out}/builtin-${s})
   set_tests_properties(cli.builtin.${s}.ccsds PROPERTIES FIXTURES_REQUIRED plan-${s}
                        PASS_REGULAR_EXPRESSION "exports agree")
 endforeach()
+# A plan that does not start at the scenario's start state (its start rate changed in
+# plan.json) fails the replay with exit code 4, naming the mismatch.
+add_test(NAME cli.replay_start_mismatch.setup
+         COMMAND ${CMAKE_COMMAND} -DSRC=${out}/builtin-reconfiguration-acsz
+                 -DDST=${out}/spun-start -P ${CMAKE_CURRENT_SOURCE_DIR}/spin_start.cmake)
+set_tests_properties(cli.replay_start_mismatch.setup PROPERTIES
+                     FIXTURES_REQUIRED plan-reconfiguration-acsz FIXTURES_SETUP spun-start)
+add_test(NAME cli.replay_start_mismatch COMMAND cubeplan-cli replay ${out}/spun-start)
+set_tests_properties(cli.replay_start_mismatch PROPERTIES FIXTURES_REQUIRED spun-start
+                     PASS_REGULAR_EXPRESSION "rate 1.000e-02 rad/s .*START MISMATCH")
+cli_exit(replay_start_mismatch 4 replay ${out}/spun-start)
+set_tests_properties(cli.replay_start_mismatch.exit_code PROPERTIES FIXTURES_REQUIRED spun-start)
 add_test(NAME cli.ccsds_epoch.plan COMMAND cubeplan-cli plan reconfiguration-t10
          --out ${out}/epoch --samples 100 --iterations 2 --rate 2 --epoch 2024-02-29T23:59:00)
 set_tests_properties(cli.ccsds_epoch.plan PROPERTIES FIXTURES_SETUP plan-epoch
