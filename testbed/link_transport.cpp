@@ -4,8 +4,12 @@
 #include <mrpt/comms/CSerialPort.h>
 #include <mrpt/comms/CServerTCPSocket.h>
 
+#include <poll.h>
+#include <sys/socket.h>
+
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <condition_variable>
 #include <csignal>
 #include <deque>
@@ -30,6 +34,41 @@ void ignoreSigpipe() {
 
 constexpr int kWriteTimeoutMs = 500;
 
+// The socket's descriptor (a protected member of CClientTCPSocket, read through a
+// pointer to member of a derived class). MRPT 2.5's writeAsync loops forever once the
+// peer has gone (send() failing with EPIPE is retried, never reported), so frames are
+// written with send(MSG_NOSIGNAL) on the descriptor; connect, accept, reads and
+// TCP_NODELAY stay MRPT's.
+struct SocketDescriptor : mrpt::comms::CClientTCPSocket {
+  static int of(mrpt::comms::CClientTCPSocket& s) { return s.*(&SocketDescriptor::m_hSock); }
+};
+
+bool sendAll(int fd, std::span<const std::uint8_t> bytes) {
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(kWriteTimeoutMs);
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t k =
+        ::send(fd, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (k > 0) {
+      done += static_cast<std::size_t>(k);
+      continue;
+    }
+    if (k < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) {
+        return false;
+      }
+      pollfd p{fd, POLLOUT, 0};
+      ::poll(&p, 1, static_cast<int>(left.count()));
+      continue;
+    }
+    return false;
+  }
+  return true;
+}
+
 // TCP through MRPT. receive() and send() hold the socket lock shared (reading and writing
 // one socket from two threads is fine); close() holds it exclusively, so it waits for a
 // receive() in progress (at most its timeout) before the socket is closed.
@@ -48,12 +87,8 @@ class TcpTransport final : public Transport {
     if (!open_) {
       return false;
     }
-    bool ok = false;
-    try {
-      ok = socket_->writeAsync(bytes.data(), bytes.size(), kWriteTimeoutMs) == bytes.size();
-    } catch (const std::exception&) {
-      ok = false;
-    }
+    const int fd = SocketDescriptor::of(*socket_);
+    const bool ok = fd >= 0 && sendAll(fd, bytes);
     if (!ok) {
       open_ = false;  // the socket itself is closed by close() or the destructor
     }

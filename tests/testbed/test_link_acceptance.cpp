@@ -1,0 +1,370 @@
+// The link's acceptance tests against the real cubeplan-testbed-sim program on loopback
+// TCP (127.0.0.1), and a flight of a hand-built command sequence through the link.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "testbed/ground_station.hpp"
+#include "testbed/puck_plant.hpp"
+#include "testbed/vehicle_link.hpp"
+
+extern char** environ;
+
+using namespace cubeplan::testbed;
+using namespace cubeplan::testbed::link;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double msBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+}  // namespace
+
+namespace {
+
+pid_t spawn(const std::vector<std::string>& argv) {
+  std::vector<char*> args;
+  for (const auto& a : argv) {
+    args.push_back(const_cast<char*>(a.c_str()));
+  }
+  args.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, args[0], nullptr, nullptr, args.data(), environ) != 0) {
+    return -1;
+  }
+  return pid;
+}
+
+// A cubeplan-testbed-sim process on a port of its own; killed at the end of the test.
+struct SimProcess {
+  pid_t pid = -1;
+  std::uint16_t port = 0;
+  explicit SimProcess(std::vector<std::string> extra = {}) {
+    for (int attempt = 0; attempt < 20 && pid < 0; ++attempt) {
+      port = static_cast<std::uint16_t>(20000 + (getpid() * 7 + attempt * 131) % 40000);
+      std::vector<std::string> argv{CUBEPLAN_TESTBED_SIM, "--port", std::to_string(port)};
+      argv.insert(argv.end(), extra.begin(), extra.end());
+      const pid_t p = spawn(argv);
+      // Ready when it accepts a connection; gone when the port was taken.
+      for (int i = 0; i < 100; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        int status = 0;
+        if (waitpid(p, &status, WNOHANG) == p) {
+          break;  // exited: try another port
+        }
+        try {
+          connectTcp("127.0.0.1", port, std::chrono::milliseconds(200))->close();
+          pid = p;
+          break;
+        } catch (const LinkError&) {
+        }
+      }
+    }
+  }
+  ~SimProcess() {
+    if (pid > 0) {
+      kill(pid, SIGTERM);
+      for (int i = 0; i < 100 && waitpid(pid, nullptr, WNOHANG) != pid; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        if (i == 99) {
+          kill(pid, SIGKILL);  // it must stop within 2 s; never leave it behind
+          waitpid(pid, nullptr, 0);
+        }
+      }
+    }
+  }
+};
+
+// A raw ground: frames in and out by hand, with the time each one came.
+struct RawGround {
+  std::unique_ptr<Transport> t;
+  FrameDecoder decoder;
+  std::uint32_t seq = 0;
+  struct In {
+    Frame frame;
+    Message message;
+    Clock::time_point at;
+  };
+  std::vector<In> in;
+  explicit RawGround(std::uint16_t port)
+      : t(connectTcp("127.0.0.1", port, std::chrono::milliseconds(1000))) {}
+  Clock::time_point send(const Message& m, std::optional<std::uint32_t> s = std::nullopt) {
+    const auto now = Clock::now();
+    t->send(encodeMessage(0, s ? *s : ++seq, 0, m));
+    return now;
+  }
+  void pumpFor(std::chrono::milliseconds d) {
+    const auto end = Clock::now() + d;
+    std::array<std::uint8_t, 4096> buf{};
+    while (Clock::now() < end && t->open()) {
+      const std::size_t n = t->receive(buf, std::chrono::milliseconds(1));
+      decoder.feed(std::span(buf.data(), n));
+      while (auto f = decoder.next()) {
+        in.push_back({*f, *decodePayload(f->type, f->payload), Clock::now()});
+      }
+    }
+  }
+  std::vector<const In*> states() const {
+    std::vector<const In*> out;
+    for (const auto& i : in) {
+      if (i.frame.type == MessageType::State && i.frame.vehicle == 0) {
+        out.push_back(&i);
+      }
+    }
+    return out;
+  }
+  const In* lastAck(MessageType type) const {
+    for (auto it = in.rbegin(); it != in.rend(); ++it) {
+      if (it->frame.type == MessageType::Ack && std::get<Ack>(it->message).type == type) {
+        return &*it;
+      }
+    }
+    return nullptr;
+  }
+};
+
+bool fansZero(const State& s) {
+  return std::all_of(s.thrust.begin(), s.thrust.end(), [](std::uint16_t v) { return v == 0; });
+}
+
+FanCmd fans(std::uint16_t v) {
+  return FanCmd{std::vector<std::uint16_t>(6, v), 0};
+}
+
+}  // namespace
+
+TEST(LinkAcceptance, FansStopWithin210msWhenTheGroundStopsSending) {
+  SimProcess sim;
+  ASSERT_GT(sim.pid, 0);
+  RawGround g(sim.port);
+  g.pumpFor(std::chrono::milliseconds(60));
+  ASSERT_FALSE(g.states().empty());  // STATE before anything was sent
+  g.send(Arm{});
+  const auto lastCommand = g.send(fans(500));
+  g.pumpFor(std::chrono::milliseconds(400));
+  const RawGround::In* ack = g.lastAck(MessageType::FanCmd);
+  ASSERT_TRUE(ack);
+  ASSERT_EQ(std::get<Ack>(ack->message).result, AckResult::Accepted);
+  // The first STATE with the fans at 0 after the command was accepted.
+  const RawGround::In* stopped = nullptr;
+  bool ran = false;
+  for (const RawGround::In* s : g.states()) {
+    const auto& st = std::get<State>(s->message);
+    if (s->frame.tUs >= ack->frame.tUs && !fansZero(st)) {
+      ran = true;
+    }
+    if (ran && fansZero(st)) {
+      stopped = s;
+      break;
+    }
+  }
+  ASSERT_TRUE(ran);
+  ASSERT_TRUE(stopped);
+  const auto& st = std::get<State>(stopped->message);
+  EXPECT_EQ(st.mode, Mode::Safe);
+  EXPECT_EQ(st.watchdogTrips, 1u);
+  // On the vehicle's clock: from accepting the command to the fans at 0.
+  const double vehicleMs = 1e-3 * static_cast<double>(stopped->frame.tUs - ack->frame.tUs);
+  EXPECT_GE(vehicleMs, 199.0);
+  EXPECT_LE(vehicleMs, 210.0);
+  // As the ground sees it (sending the command to receiving the STATE), which adds the
+  // loopback both ways and the scheduling of two processes on a shared machine.
+  const double groundMs = msBetween(lastCommand, stopped->at);
+  EXPECT_LE(groundMs, 230.0);
+  RecordProperty("vehicle_ms", std::to_string(vehicleMs));
+  RecordProperty("ground_ms", std::to_string(groundMs));
+}
+
+TEST(LinkAcceptance, FansStopWhenTheConnectionDrops) {
+  SimProcess sim;
+  ASSERT_GT(sim.pid, 0);
+  {
+    RawGround g(sim.port);
+    g.send(Arm{});
+    g.send(fans(800));
+    g.pumpFor(std::chrono::milliseconds(60));
+    ASSERT_FALSE(fansZero(std::get<State>(g.states().back()->message)));
+    g.t->close();
+  }
+  const auto dropped = Clock::now();
+  // Reconnect at once: the vehicle has stopped (a watchdog trip counted for the drop).
+  RawGround g(sim.port);
+  g.pumpFor(std::chrono::milliseconds(30));
+  ASSERT_FALSE(g.states().empty());
+  const RawGround::In* first = g.states().front();
+  const auto& st = std::get<State>(first->message);
+  EXPECT_TRUE(fansZero(st));
+  EXPECT_EQ(st.mode, Mode::Safe);
+  EXPECT_EQ(st.watchdogTrips, 1u);
+  EXPECT_LE(msBetween(dropped, first->at), 210.0);
+}
+
+TEST(LinkAcceptance, ReplayedOutOfOrderAndUnarmedFanCmdsNeverActuate) {
+  SimProcess sim;
+  ASSERT_GT(sim.pid, 0);
+  RawGround g(sim.port);
+  g.send(fans(600), 5);  // before ARM
+  g.pumpFor(std::chrono::milliseconds(50));
+  EXPECT_EQ(std::get<Ack>(g.lastAck(MessageType::FanCmd)->message).result, AckResult::WrongMode);
+  g.send(Arm{}, 10);
+  g.send(fans(100), 12);
+  g.send(fans(900), 12);  // replay
+  g.send(fans(900), 11);  // out of order
+  g.send(Heartbeat{}, 13);
+  g.pumpFor(std::chrono::milliseconds(80));
+  int replays = 0;
+  for (const auto& i : g.in) {
+    if (i.frame.type == MessageType::Ack && std::get<Ack>(i.message).result == AckResult::Replay) {
+      ++replays;
+    }
+  }
+  EXPECT_EQ(replays, 2);
+  for (const RawGround::In* s : g.states()) {
+    for (std::uint16_t v : std::get<State>(s->message).thrust) {
+      EXPECT_NE(v, 600);
+      EXPECT_NE(v, 900);
+    }
+  }
+  const auto& last = std::get<State>(g.states().back()->message);
+  EXPECT_EQ(last.thrust, std::vector<std::uint16_t>(6, 100));
+  EXPECT_EQ(last.rejected, 3u);
+}
+
+TEST(LinkAcceptance, AKilledGroundProcessLeavesTheVehicleSafe) {
+  SimProcess sim;
+  ASSERT_GT(sim.pid, 0);
+  // A long hand-built flight, flown by the command line, killed mid-flight.
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("cubeplan-kill-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream csv(dir / "commands.csv");
+    csv << "t,force_x,force_y,force_z,torque_x,torque_y,torque_z,a,b,c,d,e,f\n";
+    for (int k = 0; k <= 600; ++k) {
+      csv << 0.1 * k << ",0,0,0,0,0,0," << (k < 600 ? "0.002,0.002,0,0,0,0" : "0,0,0,0,0,0")
+          << "\n";
+    }
+  }
+  const pid_t ground =
+      spawn({CUBEPLAN_CLI, "testbed", "fly", dir.string(), "--connect",
+             "127.0.0.1:" + std::to_string(sim.port), "--out", (dir / "out").string()});
+  ASSERT_GT(ground, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(ground, SIGKILL);
+  waitpid(ground, nullptr, 0);
+  const auto killed = Clock::now();
+  RawGround g(sim.port);  // accepted once the vehicle has handled the dead connection
+  g.pumpFor(std::chrono::milliseconds(30));
+  ASSERT_FALSE(g.states().empty());
+  const RawGround::In* first = g.states().front();
+  const auto& st = std::get<State>(first->message);
+  EXPECT_EQ(st.mode, Mode::Safe);
+  EXPECT_TRUE(fansZero(st));
+  EXPECT_EQ(st.watchdogTrips, 1u);  // it was flying (ARMED) when the ground died
+  EXPECT_LE(msBetween(killed, first->at), 210.0);
+  std::filesystem::remove_all(dir);
+}
+
+// A command sequence flown open loop through the link (in process, lock-step clock, so
+// it runs faster than real time and the same every time) ends where the same sequence
+// executed directly on an identical puck ends (the fan lag, minimum thrust and quantum
+// included), and within what the fan lag explains of the lag-free execution that
+// `cubeplan-cli replay` does.
+TEST(LinkAcceptance, OpenLoopFlightThroughTheLinkEndsWhereTheCommandsLead) {
+  // Accelerate along +x and turn, coast, brake: 5 mN per fan for 4 s, 6 s coast, 4 s back.
+  std::vector<double> times;
+  std::vector<std::vector<std::uint16_t>> rows;
+  for (int k = 0; k <= 140; ++k) {
+    const double t = 0.1 * k;
+    std::vector<std::uint16_t> u(6, 0);
+    if (t < 4.0) {
+      u[0] = u[1] = 500;  // fan_px_l, fan_px_r
+      u[4] = 300;         // fan_py
+    } else if (t >= 10.0 && t < 14.0) {
+      u[2] = u[3] = 500;  // fan_mx_l, fan_mx_r
+      u[5] = 300;         // fan_my
+    }
+    times.push_back(t);
+    rows.push_back(u);
+  }
+  const auto source = std::make_shared<SequenceCommandSource>(times, rows);
+  const PuckConfig config = defaultPuckConfig();
+
+  // Reference 1: the same set-points straight into an identical puck (fan lag included).
+  PuckSimulator lagged(config, PuckState{});
+  // Reference 2: no lag (what `replay` integrates: the commands as ideal forces).
+  PuckConfig ideal = config;
+  ideal.fanTimeConstant = 0;
+  PuckSimulator direct(ideal, PuckState{});
+  for (std::size_t k = 0; k + 1 < times.size(); ++k) {
+    std::vector<double> n(6);
+    for (int i = 0; i < 6; ++i) {
+      n[static_cast<std::size_t>(i)] = 1e-5 * rows[k][static_cast<std::size_t>(i)];
+    }
+    lagged.step(times[k + 1] - times[k], n);
+    direct.step(times[k + 1] - times[k], n);
+  }
+  std::vector<double> zero(6, 0.0);
+  lagged.step(0.5, zero);  // the lag settles after the last row, as in flight
+  direct.step(0.5, zero);
+
+  std::vector<PuckSimulator> pucks{PuckSimulator(config, PuckState{})};
+  PuckPlant plant(std::move(pucks));
+  VehicleServerOptions vo;
+  vo.lockstep = true;
+  VehicleServer server(plant, vo);
+  auto [groundEnd, vehicleEnd] = makeLoopbackPair();
+  std::jthread serving([&, v = vehicleEnd.get()](std::stop_token st) { server.serve(*v, st); });
+  GroundOptions go;
+  go.lockstep = true;
+  GroundStation ground(std::move(groundEnd), go);
+  ASSERT_TRUE(ground.waitFor([](const GroundStatus& s) { return s.latest.has_value(); },
+                             std::chrono::seconds(2)));
+  ground.arm();
+  ASSERT_TRUE(ground.waitFor(
+      [](const GroundStatus& s) { return s.latest && s.latest->mode == Mode::Armed; },
+      std::chrono::seconds(2)));
+  ground.fly(source);
+  ASSERT_TRUE(
+      ground.waitFor([](const GroundStatus& s) { return s.finished; }, std::chrono::seconds(30)));
+  const double endT = ground.status().streamTime;
+  // Coast 0.5 s (virtual) for the lag to settle, as the references did.
+  ASSERT_TRUE(ground.waitFor(
+      [&](const GroundStatus& s) {
+        return s.latest && s.latest->mode == Mode::Safe && s.streamTime >= endT && s.groundUs > 0;
+      },
+      std::chrono::seconds(2)));
+  const std::uint64_t until = ground.status().groundUs + 500'000;
+  ASSERT_TRUE(ground.waitFor([&](const GroundStatus& s) { return s.groundUs >= until; },
+                             std::chrono::seconds(5)));
+  const State flown = *ground.status().latest;
+  ground.close();
+
+  const PuckState& a = lagged.state();
+  const PuckState& b = direct.state();
+  const double lagExplains = std::hypot(a.x - b.x, a.y - b.y);
+  const double vsLagged = std::hypot(flown.x - a.x, flown.y - a.y);
+  const double vsIdeal = std::hypot(flown.x - b.x, flown.y - b.y);
+  // The flight went somewhere (≈ 0.36 m along x) ...
+  EXPECT_GT(std::hypot(b.x, b.y), 0.3);
+  // ... and matches the lagged execution to within one control step of timing (the
+  // link starts the sequence on the 10 ms lock-step grid): |Δv|·10 ms ≈ 1 mm.
+  EXPECT_LT(vsLagged, 2e-3);
+  EXPECT_LT(std::abs(flown.theta - a.theta), 1e-2);
+  // Against the lag-free execution: within the lag's own effect plus that step.
+  EXPECT_LT(vsIdeal, lagExplains + 2e-3);
+  RecordProperty("lag_explains_m", std::to_string(lagExplains));
+  RecordProperty("flown_vs_lagged_m", std::to_string(vsLagged));
+  RecordProperty("flown_vs_ideal_m", std::to_string(vsIdeal));
+  std::printf(
+      "open loop through the link: %.3e m from the lagged puck, %.3e m from the lag-free one (lag "
+      "explains %.3e m)\n",
+      vsLagged, vsIdeal, lagExplains);
+}
