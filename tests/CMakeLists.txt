@@ -188,3 +188,12 @@ cli_case(plots.help_documents_no_plots "--no-plots.*bench --study" --help)
 cli_case(plots.study_bad_samples_list "invalid input: --samples-list: .*'x'"
          bench --study --samples-list 30,x --out ${out}/x)
 cli_exit(plots.bench_study_option_needs_study 2 bench --placements 2)
+
+# link (link helper): `testbed fly` on the command line; the flights themselves are in
+# tests/testbed/test_link_acceptance.cpp (against cubeplan-testbed-sim).
+cli_exit(testbed_fly_needs_connect 2 testbed fly ${out}/x)
+cli_case(testbed_fly_bad_address "invalid input: --connect: 'nowhere' is not HOST:PORT"
+         testbed fly ${CMAKE_CURRENT_SOURCE_DIR}/data/link --connect nowhere)
+cli_case(testbed_fly_refused "127.0.0.1:1: cannot connect"
+         testbed fly ${CMAKE_CURRENT_SOURCE_DIR}/data/link --connect 127.0.0.1:1)
+cli_case(help_documents_testbed_fly "testbed fly DIR --connect HOST:PORT" --help)
