@@ -300,3 +300,11 @@ cli_case(airtable_goal_off_table_message "goal.position: outside the air table" 
 cli_exit(testbed_run_needs_sim 2 testbed run airtable-docking --out ${out}/x)
 cli_case(testbed_run_docking "docked.*acceptance met" testbed run airtable-docking --sim --seed 3
          --offset-pos 0.1 --offset-deg 20 --out ${out}/testbed-docking)
+# link (link helper): `testbed fly` on the command line; the flights themselves are in
+# tests/testbed/test_link_acceptance.cpp (against cubeplan-testbed-sim).
+cli_exit(testbed_fly_needs_connect 2 testbed fly ${out}/x)
+cli_case(testbed_fly_bad_address "invalid input: --connect: 'nowhere' is not HOST:PORT"
+         testbed fly ${CMAKE_CURRENT_SOURCE_DIR}/data/link --connect nowhere)
+cli_case(testbed_fly_refused "127.0.0.1:1: cannot connect"
+         testbed fly ${CMAKE_CURRENT_SOURCE_DIR}/data/link --connect 127.0.0.1:1)
+cli_case(help_documents_testbed_fly "testbed fly DIR --connect HOST:PORT" --help)
