@@ -41,6 +41,7 @@
 #include "planner/errors.hpp"
 #include "planner/export.hpp"
 #include "scene/atomic_file.hpp"
+#include "scene/problem.hpp"
 #include "widgets/editor/environment_panel.hpp"
 #include "widgets/editor/mesh_import_dialog.hpp"
 #include "widgets/editor/mission_document.hpp"
@@ -93,6 +94,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
 
   view_->setScenario(doc_->scenario());
   plannerPanel_->setSettings({doc_->scenario().planner, doc_->scenario().horizon});
+  checkPoses();
   readSettings();
   updateTitle();
   updateActions();
@@ -154,7 +156,18 @@ void MainWindow::createActions() {
   undoAction_->setIcon(style()->standardIcon(QStyle::SP_ArrowBack));
   redoAction_ = doc_->undoStack()->createRedoAction(this, tr("&Redo"));
   redoAction_->setObjectName("actionRedo");
-  redoAction_->setShortcuts({QKeySequence(tr("Ctrl+Shift+Z")), QKeySequence::Redo});
+  {
+    // The platform's Redo keys plus Ctrl+Shift+Z and Ctrl+Y, each once: a sequence listed
+    // twice (QKeySequence::Redo is Ctrl+Shift+Z on Linux) makes the shortcut ambiguous and
+    // the key does nothing.
+    QList<QKeySequence> keys = QKeySequence::keyBindings(QKeySequence::Redo);
+    for (const QKeySequence& k : {QKeySequence(tr("Ctrl+Shift+Z")), QKeySequence(tr("Ctrl+Y"))}) {
+      if (!keys.contains(k)) {
+        keys.append(k);
+      }
+    }
+    redoAction_->setShortcuts(keys);
+  }
   redoAction_->setIcon(style()->standardIcon(QStyle::SP_ArrowForward));
   addBoxAction_ = make(tr("Add &Box"), "actionAddBox", QKeySequence(tr("Ctrl+B")),
                        tr("Add a box obstacle beside the start–goal line"));
@@ -380,6 +393,8 @@ void MainWindow::connectDocument() {
     view_->setScenario(doc_->scenario());
     plannerPanel_->setSettings({doc_->scenario().planner, doc_->scenario().horizon});
     updateTitle();
+    updatePlanStale();
+    checkPoses();
   });
   connect(doc_, &widgets::MissionDocument::selectionChanged, this, [this](widgets::ObjectRef ref) {
     view_->setSelection(ref);
@@ -476,6 +491,62 @@ void MainWindow::forgetPlan() {
   updateActions();
 }
 
+void MainWindow::checkPoses() {
+  if (poseCheckRunning_) {
+    poseCheckPending_ = doc_->scenario();  // checked when the running check is done
+    return;
+  }
+  poseCheckRunning_ = true;
+  poseCheckPending_.reset();
+  if (poseCheck_.joinable()) {
+    poseCheck_.join();  // it has posted its result: the thread is returning
+  }
+  poseCheck_ = std::jthread([this, s = doc_->scenario()] {
+    QStringList found;
+    try {
+      const scene::ScenarioProblem sp = scene::makePlanningProblem(s);
+      for (const scene::ScenarioError& e : scene::startGoalProblems(s, sp)) {
+        found << QString::fromStdString(e.field() + ": " + e.problem());
+      }
+    } catch (const std::exception&) {
+      // Other problems (a missing mesh, a bad field) are reported where they belong.
+    }
+    QMetaObject::invokeMethod(
+        this,
+        [this, found] {
+          poseCheckRunning_ = false;
+          if (poseCheckPending_) {
+            checkPoses();
+            return;
+          }
+          const bool news = found != poseProblems_;
+          poseProblems_ = found;
+          view_->setSceneProblems(found);
+          if (news && !found.isEmpty()) {
+            statusBar()->showMessage(found.join("; "), 15000);
+          }
+        },
+        Qt::QueuedConnection);
+  });
+}
+
+void MainWindow::updatePlanStale() {
+  // The plan shown belongs to the scene it was made for: any other scene (an edit, or an
+  // undo past it) marks it out of date; undoing back to that scene makes it current again.
+  const bool stale = result_ && !scene::sameScene(result_->scenario, doc_->scenario());
+  if (stale == view_->planStale()) {
+    return;
+  }
+  view_->setPlanStale(stale);
+  results_->setStale(stale);
+  updateActions();
+  statusBar()->showMessage(
+      stale ? tr("The plan is out of date: the scene has changed since it was planned (F5 plans "
+                 "again)")
+            : tr("The plan is current again: the scene is the one it was planned for"),
+      8000);
+}
+
 void MainWindow::planFinished(std::shared_ptr<const widgets::PlanResult> result) {
   updateActions();
   view_->clearIteration();
@@ -490,28 +561,48 @@ void MainWindow::planFinished(std::shared_ptr<const widgets::PlanResult> result)
   }
   const planner::Plan& p = result->plan;
   convergence_->setIterations(p.iterations);
+  const int n = static_cast<int>(p.iterations.size());
   if (p.trajectory.points.empty()) {
-    statusBar()->showMessage(tr("No plan: %1").arg(QLatin1String(planner::toString(p.status))),
-                             15000);
+    statusBar()->showMessage(
+        p.status == planner::PlanStatus::Cancelled
+            ? tr("Stopped before any sample was evaluated: no plan")
+            : tr("No feasible plan after %n iteration(s): no sample met every constraint", nullptr,
+                 n),
+        15000);
     return;
   }
   result_ = result;
   view_->setPlan(p.trajectory, result->layout);
+  view_->setPlanFeasibility(result->feasible(), result->colliding);
   results_->setResult(result);
+  updatePlanStale();
   playback_->setDuration(p.trajectory.points.back().t - p.trajectory.points.front().t);
   playback_->setTime(0.0);
   view_->setPlaybackTime(p.trajectory.points.front().t);
   results_->setCursorTime(0.0);
   updateActions();
   const planner::Metrics& m = p.metrics;
+  QString what;
+  if (p.status == planner::PlanStatus::Planned) {
+    what = tr("Planned after %n iteration(s), every constraint holds", nullptr, n);
+  } else if (result->feasible()) {
+    what = tr("Stopped after %n iteration(s): the best plan so far meets every constraint", nullptr,
+              n);
+  } else {
+    const bool collides = std::isfinite(p.minClearance) && p.minClearance < 0.0;
+    what = (p.status == planner::PlanStatus::Cancelled
+                ? tr("Stopped after %n iteration(s) with no feasible plan", nullptr, n)
+                : tr("No feasible plan after %n iteration(s)", nullptr, n)) +
+           (collides ? tr(": the best sample (orange) collides, red where it does")
+                     : tr(": the best sample (orange) breaks a constraint"));
+  }
   statusBar()->showMessage(
-      tr("%1 after %n iteration(s): cost %2, ΔV %3 m/s, fuel %4 N·s, min clearance %5 m", nullptr,
-         static_cast<int>(p.iterations.size()))
-          .arg(QLatin1String(planner::toString(p.status)))
+      tr("%1 — cost %2, ΔV %3 m/s, fuel %4 N·s, min clearance %5 m")
+          .arg(what)
           .arg(p.cost, 0, 'g', 5)
           .arg(m.deltaV, 0, 'f', 4)
           .arg(m.fuel, 0, 'f', 4)
-          .arg(p.minClearance, 0, 'f', 3));
+          .arg(std::isfinite(p.minClearance) ? QString::number(p.minClearance, 'f', 3) : tr("∞")));
 }
 
 void MainWindow::readSettings() {
@@ -607,10 +698,14 @@ void MainWindow::fillRecentMenu() {
 }
 
 QString MainWindow::exportDirectory() const {
-  if (!lastDirectory_.isEmpty()) {
-    return lastDirectory_;
+  // The last folder used, else Documents, else the home folder: one that exists.
+  for (const QString& d :
+       {lastDirectory_, QStandardPaths::writableLocation(QStandardPaths::DocumentsLocation)}) {
+    if (!d.isEmpty() && QFileInfo(d).isDir()) {
+      return d;
+    }
   }
-  return QStandardPaths::writableLocation(QStandardPaths::DocumentsLocation);
+  return QDir::homePath();
 }
 
 // ---- documents ------------------------------------------------------------------------------
@@ -864,11 +959,47 @@ QString MainWindow::askSavePath(const QString& title, const QString& fileName,
       suffix);
 }
 
+namespace {
+
+// A folder chooser that also takes the name of a folder that does not exist yet and
+// creates it (QFileDialog's own Directory mode refuses one: "Directory not found").
+class NewFolderDialog : public QFileDialog {
+ public:
+  NewFolderDialog(QWidget* parent, const QString& title, const QString& directory,
+                  const QString& proposed)
+      : QFileDialog(parent, title, directory) {
+    setObjectName("planFolderDialog");
+    setFileMode(QFileDialog::Directory);
+    setOption(QFileDialog::ShowDirsOnly);
+    setOption(QFileDialog::DontUseNativeDialog);  // accept() below must run
+    setLabelText(QFileDialog::FileName, tr("Folder (created when new):"));
+    setLabelText(QFileDialog::Accept, tr("Export"));
+    selectFile(proposed);
+  }
+
+  void accept() override {
+    const QStringList files = selectedFiles();
+    if (!files.isEmpty() && !files.front().isEmpty() && !QFileInfo::exists(files.front())) {
+      if (!QDir().mkpath(files.front())) {
+        QMessageBox::warning(this, windowTitle(),
+                             tr("Cannot create the folder %1.").arg(files.front()));
+        return;
+      }
+    }
+    QFileDialog::accept();
+  }
+};
+
+}  // namespace
+
 void MainWindow::exportPlanFolderDialog() {
-  const QString dir = QFileDialog::getExistingDirectory(this, tr("Export the plan into a folder"),
-                                                        exportDirectory());
-  if (!dir.isEmpty()) {
-    exportPlanFolder(dir);
+  // Proposes a new folder named after the scenario in the export directory.
+  const QString name =
+      QString::fromStdString(result_ ? result_->scenario.name : doc_->scenario().name);
+  NewFolderDialog dialog(this, tr("Export the plan into a folder"), exportDirectory(),
+                         (name.isEmpty() ? QStringLiteral("plan") : name + "-plan"));
+  if (dialog.exec() == QDialog::Accepted && !dialog.selectedFiles().isEmpty()) {
+    exportPlanFolder(dialog.selectedFiles().front());
   }
 }
 

@@ -7,7 +7,11 @@
 #include <QStringList>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
+#include <thread>
+
+#include "scene/scenario.hpp"
 
 #include "planner/planned_motion.hpp"
 
@@ -69,6 +73,9 @@ class MainWindow : public QMainWindow {
   widgets::ResultsPanel* resultsPanel() const { return results_; }
   widgets::PlaybackBar* playbackBar() const { return playback_; }
   Autosave* autosave() const { return autosave_; }
+  /// What the last start/goal check while editing found (empty: both poses clear).
+  QStringList poseProblems() const { return poseProblems_; }
+  bool poseCheckRunning() const { return poseCheckRunning_; }
   /// The last plan shown (null before the first).
   std::shared_ptr<const widgets::PlanResult> planResult() const { return result_; }
 
@@ -135,6 +142,10 @@ class MainWindow : public QMainWindow {
   void updateActions();
   void planFinished(std::shared_ptr<const widgets::PlanResult> result);
   void forgetPlan();
+  void updatePlanStale();
+  /// Checks the start and goal poses against the obstacles on a worker thread (meshes are
+  /// imported there) and shows what it finds in the view and the status bar.
+  void checkPoses();
   void showError(const QString& title, const QString& text);
   QString exportDirectory() const;
   /// Writes text(the plan's motion) to `path` atomically; a dialog naming `what` on failure.
@@ -192,6 +203,10 @@ class MainWindow : public QMainWindow {
   QList<QDockWidget*> docks_;
   QString lastDirectory_;
   bool discardRun_ = false;  // the running plan is of a scenario no longer open
+  std::optional<scene::Scenario> poseCheckPending_;  // edited while a check ran
+  bool poseCheckRunning_ = false;
+  QStringList poseProblems_;
+  std::jthread poseCheck_;  // last member: joined before the window's parts go
 };
 
 }  // namespace cubeplan::app

@@ -59,7 +59,7 @@ static_assert(std::size(kRows) == ResultsPanel::MetricRowCount);
 // The plots of widgets/plots are styled for files (1200 px wide); in a dock they get a
 // short title and smaller fonts, and a legend of many entries (T10's ten thrusters) goes
 // to the right, one entry per row, where every name fits.
-void fitChartToDock(QChart* chart, PlotKind kind) {
+void fitChartToDock(QChart* chart, PlotKind kind, int legendEntries) {
   chart->setTitle(plotTitle(kind));
   QFont title = chart->titleFont();
   title.setPointSizeF(10.0);
@@ -69,11 +69,7 @@ void fitChartToDock(QChart* chart, PlotKind kind) {
   QFont legendFont = legend->font();
   legendFont.setPointSizeF(8.0);
   legend->setFont(legendFont);
-  int entries = 0;
-  for (QLegendMarker* m : legend->markers()) {
-    entries += m->isVisible() ? 1 : 0;
-  }
-  if (entries > 4) {
+  if (legendEntries > 4) {
     legend->setAlignment(Qt::AlignRight);
   }
   for (QAbstractAxis* axis : chart->axes()) {
@@ -266,7 +262,9 @@ void ResultsPanel::setResult(std::shared_ptr<const PlanResult> result) {
             ay->setRange(y0, y1);
           }
         }
-        fitChartToDock(chart, kind);
+        // Legend entries: every series but the cursor (whose marker is hidden).
+        fitChartToDock(chart, kind,
+                       static_cast<int>(chart->series().size()) - (p.cursor != nullptr ? 1 : 0));
         auto* view = new QChartView(chart);
         view->setRenderHint(QPainter::Antialiasing);
         view->setMinimumSize(320, 220);

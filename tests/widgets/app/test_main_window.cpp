@@ -8,16 +8,24 @@
 #include <QDockWidget>
 #include <QDoubleSpinBox>
 #include <QFile>
+#include <QFileDialog>
+#include <QLabel>
+#include <QLegend>
+#include <QLegendMarker>
+#include <QLineEdit>
 #include <QMessageBox>
 #include <QMimeData>
 #include <QPushButton>
 #include <QSignalSpy>
 #include <QStandardPaths>
+#include <QStatusBar>
 #include <QSurfaceFormat>
 #include <QTemporaryDir>
 #include <QTest>
 #include <QTimer>
 #include <QUndoStack>
+#include <QWindow>
+#include <QtCharts/QChart>
 #include <functional>
 #include <nlohmann/json.hpp>
 
@@ -79,6 +87,8 @@ void answerNextBox(const QString& button, QString* text = nullptr) {
   timer->start();
 }
 
+bool planWith(MainWindow& w, int samples, int iterations, std::uint64_t seed);
+
 void closeErrorBoxes(QWidget* w) {
   for (QMessageBox* box : w->findChildren<QMessageBox*>("errorMessage")) {
     box->close();
@@ -95,6 +105,12 @@ class TestMainWindow : public QObject {
   void opensWithDocksAndMenus();
   void examplesViaTheMenu();
   void undoRedoViaActions();
+  void undoRedoByKeyboard();
+  void aPlanGoesStaleWhenTheSceneChanges();
+  void aFailedPlanLooksFailed();
+  void planFolderCanBeANewFolder();
+  void aGoalInsideAnObstacleIsReportedWhileEditing();
+  void docksAreReadableAtTheDefaultSize();
   void viewPickingAndDragsAreEdits();
   void failedOpenShowsAMessageAndKeepsTheScene();
   void unsavedChangesPrompt();
@@ -188,6 +204,260 @@ void TestMainWindow::undoRedoViaActions() {
   undo->trigger();
   undo->trigger();
   QVERIFY(!w.document()->isModified());
+}
+
+namespace {
+
+int gAmbiguous = 0;
+QtMessageHandler gPreviousHandler = nullptr;
+void countAmbiguous(QtMsgType type, const QMessageLogContext& context, const QString& message) {
+  if (message.contains("Ambiguous shortcut")) {
+    ++gAmbiguous;
+  }
+  gPreviousHandler(type, context, message);
+}
+
+}  // namespace
+
+void TestMainWindow::undoRedoByKeyboard() {
+  gAmbiguous = 0;
+  gPreviousHandler = qInstallMessageHandler(countAmbiguous);
+  {
+    MainWindow w;
+    w.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&w));
+    action(&w, "actionNew")->trigger();
+    // No key sequence is bound twice (within one action or across actions).
+    QSet<QString> bound;
+    for (QAction* a : w.findChildren<QAction*>()) {
+      for (const QKeySequence& k : a->shortcuts()) {
+        if (!k.isEmpty()) {
+          QVERIFY2(!bound.contains(k.toString()), qPrintable(k.toString() + " " + a->objectName()));
+          bound.insert(k.toString());
+        }
+      }
+    }
+    QVERIFY(bound.contains("Ctrl+Shift+Z"));
+    QVERIFY(bound.contains("Ctrl+Y"));
+    w.activateWindow();
+    QVERIFY(QTest::qWaitForWindowActive(&w));
+    w.sceneView()->setFocus();
+    QWindow* window = w.windowHandle();
+    const std::size_t before = w.document()->scenario().obstacles.size();
+    action(&w, "actionAddBox")->trigger();
+    QCOMPARE(w.document()->scenario().obstacles.size(), before + 1);
+    QTest::keyClick(window, Qt::Key_Z, Qt::ControlModifier);  // undo
+    QCOMPARE(w.document()->scenario().obstacles.size(), before);
+    QTest::keyClick(window, Qt::Key_Z, Qt::ControlModifier | Qt::ShiftModifier);  // redo
+    QCOMPARE(w.document()->scenario().obstacles.size(), before + 1);
+    QTest::keyClick(window, Qt::Key_Z, Qt::ControlModifier);
+    QCOMPARE(w.document()->scenario().obstacles.size(), before);
+    QTest::keyClick(window, Qt::Key_Y, Qt::ControlModifier);  // redo, the other way
+    QCOMPARE(w.document()->scenario().obstacles.size(), before + 1);
+    QTest::keyClick(window, Qt::Key_Z, Qt::ControlModifier);
+    QVERIFY(!w.document()->isModified());
+  }
+  qInstallMessageHandler(gPreviousHandler);
+  QCOMPARE(gAmbiguous, 0);
+}
+
+void TestMainWindow::aPlanGoesStaleWhenTheSceneChanges() {
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  action(&w, "actionNew")->trigger();
+  QVERIFY(planWith(w, 60, 2, 1));
+  QVERIFY(w.sceneView()->hasPlan());
+  QVERIFY(!w.sceneView()->planStale());
+  auto* banner = w.resultsPanel()->findChild<QLabel*>("banner");
+  QVERIFY(banner != nullptr && banner->isHidden());
+
+  // Moving the goal: the plan no longer ends there.
+  QVERIFY(w.document()->setGoalPosition({1.2, 0.3, 0.0}));
+  QVERIFY(w.sceneView()->hasPlan());  // still shown, but marked
+  QVERIFY(w.sceneView()->planStale());
+  QVERIFY(w.resultsPanel()->isStale());
+  QVERIFY(!banner->isHidden());
+  QVERIFY2(w.statusBar()->currentMessage().contains("out of date"),
+           qPrintable(w.statusBar()->currentMessage()));
+  const QImage stale = w.sceneView()->renderImage(QSize(480, 320));
+  stale.save("/tmp/cubeplan-stale.png");
+  // Undo back to the planned scene: current again; redo: stale again.
+  w.document()->undoStack()->undo();
+  QVERIFY(!w.sceneView()->planStale());
+  QVERIFY(!w.resultsPanel()->isStale());
+  QVERIFY(banner->isHidden());
+  w.document()->undoStack()->redo();
+  QVERIFY(w.sceneView()->planStale());
+  // The vehicle, an obstacle: stale too; the optimizer's settings are not the scene.
+  w.document()->undoStack()->undo();
+  scene::PlannerSpec p = w.document()->scenario().planner;
+  p.samples = 500;
+  QVERIFY(w.document()->setPlannerSettings(p, w.document()->scenario().horizon));
+  QVERIFY(!w.sceneView()->planStale());
+  action(&w, "actionAddBox")->trigger();
+  QVERIFY(w.sceneView()->planStale());
+  w.document()->undoStack()->setClean();
+}
+
+void TestMainWindow::aFailedPlanLooksFailed() {
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  QVERIFY(w.openFile(QStringLiteral(CUBEPLAN_TEST_DATA) + "/../widgets/app/wall.json"));
+  QVERIFY(planWith(w, 30, 1, 1));
+  const auto result = w.planResult();
+  QVERIFY(result != nullptr);
+  QCOMPARE(result->plan.status, planner::PlanStatus::NoFeasiblePlan);
+  QVERIFY(!result->feasible());
+  QVERIFY(result->plan.minClearance < 0.0);  // through the wall
+  // The colliding points are known, drawn marked, and the words say what happened.
+  QCOMPARE(result->colliding.size(), result->plan.trajectory.points.size());
+  QVERIFY(std::count(result->colliding.begin(), result->colliding.end(), 1) > 0);
+  QVERIFY(std::count(result->colliding.begin(), result->colliding.end(), 0) > 0);
+  QVERIFY(w.sceneView()->hasPlan());
+  QVERIFY(!w.sceneView()->planFeasible());
+  const QString status = w.statusBar()->currentMessage();
+  QVERIFY2(status.startsWith("No feasible plan after 1 iteration"), qPrintable(status));
+  QVERIFY2(status.contains("collides"), qPrintable(status));
+  QVERIFY(!status.contains("no_feasible_plan"));
+  auto* banner = w.resultsPanel()->findChild<QLabel*>("banner");
+  QVERIFY(banner != nullptr && !banner->isHidden());
+  QVERIFY2(banner->text().contains("collides"), qPrintable(banner->text()));
+  QVERIFY(!action(&w, "actionExportPlanFolder")->isEnabled());  // not a plan to export
+  const QImage shot = w.windowImage();
+  shot.save("/tmp/cubeplan-failed.png");
+  // The path is drawn in the failed and the colliding colours, not the planned one.
+  const QImage view = w.sceneView()->renderImage(QSize(640, 400));
+  int failed = 0, colliding = 0;
+  for (int y = 0; y < view.height(); ++y) {
+    for (int x = 0; x < view.width(); ++x) {
+      const QColor c = view.pixelColor(x, y);
+      failed +=
+          (std::abs(c.red() - 255) + std::abs(c.green() - 170) + std::abs(c.blue() - 40)) < 30;
+      colliding +=
+          (std::abs(c.red() - 255) + std::abs(c.green() - 40) + std::abs(c.blue() - 40)) < 30;
+    }
+  }
+  QVERIFY2(failed > 20 && colliding > 20, qPrintable(QString("%1 %2").arg(failed).arg(colliding)));
+}
+
+void TestMainWindow::planFolderCanBeANewFolder() {
+  QTemporaryDir dir;
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  action(&w, "actionNew")->trigger();
+  QVERIFY(planWith(w, 60, 2, 1));
+  QVERIFY(action(&w, "actionExportPlanFolder")->isEnabled());
+  QString proposedDirectory, proposedName;
+  QTimer::singleShot(50, [&] {
+    auto* d = qobject_cast<QFileDialog*>(QApplication::activeModalWidget());
+    if (d == nullptr) {
+      return;
+    }
+    proposedDirectory = d->directory().absolutePath();
+    if (auto* name = d->findChild<QLineEdit*>("fileNameEdit")) {
+      proposedName = name->text();
+    }
+    d->setDirectory(dir.path());
+    d->selectFile("new-plan");           // does not exist yet
+    static_cast<QDialog*>(d)->accept();  // the dialog's own accept(), public in QDialog
+  });
+  action(&w, "actionExportPlanFolder")->trigger();
+  QVERIFY2(QFileInfo(proposedDirectory).isDir(), qPrintable(proposedDirectory));
+  QVERIFY2(proposedName.endsWith("-plan"), qPrintable(proposedName));
+  QVERIFY2(QFileInfo::exists(dir.filePath("new-plan/plan.json")),
+           qPrintable(w.statusBar()->currentMessage()));
+  QVERIFY(QFileInfo::exists(dir.filePath("new-plan/commands.csv")));
+}
+
+void TestMainWindow::aGoalInsideAnObstacleIsReportedWhileEditing() {
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  QVERIFY(w.openFile(kData + "/scenarios/goal-inside.json"));
+  // Reported without planning, naming the obstacle and the depth.
+  QTRY_VERIFY_WITH_TIMEOUT(!w.poseProblems().isEmpty(), 20000);
+  QVERIFY2(w.poseProblems().front().startsWith(
+               "goal.position: the vehicle at the goal intersects obstacle 'ball' by"),
+           qPrintable(w.poseProblems().front()));
+  QCOMPARE(w.sceneView()->sceneProblems(), w.poseProblems());
+  w.sceneView()->renderImage(QSize(640, 400)).save("/tmp/cubeplan-goal-inside.png");
+  // Moving the goal out of the ball clears it; moving it back reports it again.
+  QVERIFY(w.document()->setGoalPosition({1.0, 0.6, 0.0}));
+  QTRY_VERIFY_WITH_TIMEOUT(w.poseProblems().isEmpty() && !w.poseCheckRunning(), 20000);
+  QVERIFY(w.sceneView()->sceneProblems().isEmpty());
+  QVERIFY(w.document()->setStartPosition({0.9, 0.0, 0.0}));
+  QTRY_VERIFY_WITH_TIMEOUT(!w.poseProblems().isEmpty(), 20000);
+  QVERIFY(w.poseProblems().front().startsWith("start.position:"));
+  w.document()->undoStack()->setClean();
+}
+
+// Pictures of the window at its default size with each dock shown, for a person to look
+// at (CUBEPLAN_GUI_SCREENSHOTS names a directory), and the checks a test can make: the
+// thrust legend names every thruster, the chart titles and the gravity fields fit.
+void TestMainWindow::docksAreReadableAtTheDefaultSize() {
+  const QString shots = qEnvironmentVariable("CUBEPLAN_GUI_SCREENSHOTS");
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  QTest::qWait(50);
+  for (const char* example : {"reconfiguration-t10", "reconfiguration-vacco"}) {
+    action(&w, (std::string("actionExample_") + example).c_str())->trigger();
+    QVERIFY(planWith(w, 40, 1, 1));
+    QVERIFY(w.planResult() != nullptr);
+    auto* resultsDock = w.findChild<QDockWidget*>("resultsDock");
+    resultsDock->raise();
+    QTest::qWait(100);
+    const std::vector<QChart*> charts = w.resultsPanel()->charts();
+    QVERIFY(!charts.empty());
+    QChart* thrust = charts.front();
+    // Every thruster has a legend entry whose name is drawn in full (not elided).
+    int named = 0;
+    for (QLegendMarker* m : thrust->legend()->markers()) {
+      if (m->isVisible()) {
+        ++named;
+        QVERIFY2(!m->label().contains(QChar(0x2026)), qPrintable(m->label()));
+      }
+    }
+    if (!shots.isEmpty()) {
+      QDir().mkpath(shots);
+      w.windowImage().save(shots + "/" + example + "-results.png");
+    }
+    QCOMPARE(named, static_cast<int>(w.planResult()->layout.thrusters().size()));
+    QVERIFY(thrust->legend()->alignment() == Qt::AlignRight || named <= 4);
+    QVERIFY(QFontMetrics(thrust->titleFont()).horizontalAdvance(thrust->title()) <
+            thrust->size().width());
+    if (!shots.isEmpty()) {
+      QDir().mkpath(shots);
+      w.windowImage().save(shots + "/" + example + "-results.png");
+      w.findChild<QDockWidget*>("plannerDock")->raise();
+      QTest::qWait(100);
+      w.windowImage().save(shots + "/" + example + "-planner.png");
+      w.findChild<QDockWidget*>("vehicleDock")->raise();
+      QTest::qWait(100);
+      w.windowImage().save(shots + "/" + example + "-vehicle.png");
+    }
+  }
+  action(&w, "actionExample_crater-acsz")->trigger();
+  w.findChild<QDockWidget*>("environmentDock")->raise();
+  QTest::qWait(100);
+  // The gravity components are shown whole: each field is as wide as its text needs and
+  // not clipped by the dock.
+  for (const char* name : {"gravityX", "gravityY", "gravityZ"}) {
+    auto* box = w.findChild<QDoubleSpinBox*>(name);
+    QVERIFY2(box != nullptr, name);
+    QVERIFY2(box->width() >= box->minimumSizeHint().width(),
+             qPrintable(QString("%1: %2 < %3")
+                            .arg(name)
+                            .arg(box->width())
+                            .arg(box->minimumSizeHint().width())));
+    QVERIFY2(box->visibleRegion().boundingRect() == box->rect(), name);
+  }
+  if (!shots.isEmpty()) {
+    w.windowImage().save(shots + "/crater-environment.png");
+  }
 }
 
 void TestMainWindow::viewPickingAndDragsAreEdits() {
@@ -338,9 +608,10 @@ void TestMainWindow::planThroughTheGui() {
     QVERIFY2(readAll(svgs + "/" + f).contains("<svg"), qPrintable(f));
   }
 
-  // Editing after planning keeps the plan shown until the next run.
+  // Editing after planning keeps the plan shown (marked out of date) until the next run.
   QVERIFY(w.document()->setClearance(0.03));
   QVERIFY(w.sceneView()->hasPlan());
+  QVERIFY(w.sceneView()->planStale());
   w.document()->undoStack()->setClean();
   // Another scenario: the plan of the old one goes.
   action(&w, "actionExample_reconfiguration-t10")->trigger();
