@@ -164,6 +164,18 @@ ObstacleOutline obstacleOutline(const scene::ObstacleSpec& o, int horizontal, in
         v = o.position + R * v;
       }
       out.polylines = meshSection(mesh, horizontal, vertical, 3 - horizontal - vertical, depth);
+      if (out.polylines.empty() && !mesh.vertices.empty()) {
+        // The plane passes above or below the body (e.g. a path under an asteroid): its
+        // projection's outline says where it is.
+        std::vector<Eigen::Vector2d> projected;
+        projected.reserve(mesh.vertices.size());
+        for (const Eigen::Vector3d& v : mesh.vertices) {
+          projected.emplace_back(v[horizontal], v[vertical]);
+        }
+        out.polylines.push_back(convexHull(std::move(projected)));
+        out.section = false;
+        out.sectionMissed = true;
+      }
       break;
     }
   }

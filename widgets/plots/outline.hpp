@@ -31,14 +31,18 @@ struct ObstacleOutline {
   /// obstacle's orthogonal projection (its shadow; boxes and spheres, exact).
   bool section = false;
   double depth = 0.0;
-  std::vector<Polyline2> polylines;  ///< empty: the section misses the obstacle
-  std::string problem;               ///< non-empty when the mesh could not be read (no outline)
+  std::vector<Polyline2> polylines;  ///< empty only when the mesh could not be read
+  /// Meshes: the plane through `depth` misses the body, so `polylines` is the outline of
+  /// its projection instead (the convex hull of its projected vertices; section false).
+  bool sectionMissed = false;
+  std::string problem;  ///< non-empty when the mesh could not be read (no outline)
 };
 
 /// The outline of `obstacle` in the plane of the frame axes (horizontal, vertical), the
 /// third axis being the depth: boxes as the convex hull of their projected corners,
 /// spheres as circles (72 segments), meshes (imported from meshResolved at `scale`) as
-/// their section by the plane through `depth`. A mesh that cannot be read gives no
+/// their section by the plane through `depth`, or, when that plane misses the body, the
+/// outline of its projection (sectionMissed). A mesh that cannot be read gives no
 /// polylines and the importer's message in `problem`.
 ObstacleOutline obstacleOutline(const scene::ObstacleSpec& obstacle, int horizontal, int vertical,
                                 double depth);

@@ -350,7 +350,12 @@ QChart* makePathChart(const PlanSeries& s, const scene::Scenario* scenario, int 
     for (const scene::ObstacleSpec& o : scenario->obstacles) {
       const ObstacleOutline outline = obstacleOutline(o, horizontal, vertical, depth);
       QString name = QStringLiteral("obstacles (outlines of their projections)");
-      bool named = outline.section || !projectionNamed;
+      bool named = outline.section || outline.sectionMissed || !projectionNamed;
+      if (outline.sectionMissed) {
+        name = QStringLiteral("%1 (outline of its projection: no section at %2 = %3 m)")
+                   .arg(QString::fromStdString(o.name), QString::fromLatin1(kAxisNames[depthAxis]))
+                   .arg(shown, 0, 'g', 4);
+      }
       if (outline.section) {
         name = QStringLiteral("%1 (section at %2 = %3 m)")
                    .arg(QString::fromStdString(o.name), QString::fromLatin1(kAxisNames[depthAxis]))
@@ -378,7 +383,7 @@ QChart* makePathChart(const PlanSeries& s, const scene::Scenario* scenario, int 
           }
         }
         named = false;
-        projectionNamed = projectionNamed || !outline.section;
+        projectionNamed = projectionNamed || (!outline.section && !outline.sectionMissed);
       }
     }
   }

@@ -1,5 +1,6 @@
 // The plan plots: what planSeries copies, what every chart shows, and the PNG/SVG files
 // renderChart writes (atomically, with clear errors).
+#include <Eigen/Geometry>
 #include <QDir>
 #include <QFile>
 #include <QImage>
@@ -434,6 +435,36 @@ class PlotsTest : public QObject {
     QVERIFY(none.section);
     QVERIFY(none.polylines.empty());
     QVERIFY(QString::fromStdString(none.problem).contains("nothing.stl"));
+
+    // A section plane that passes under a body (a path below an asteroid): the outline of
+    // its projection instead, spanning the body's projected extents.
+    cs::ObstacleSpec body;
+    body.name = "body";
+    body.shape = cs::ObstacleSpec::Shape::Mesh;
+    body.meshResolved = CUBEPLAN_TEST_DATA "/Spider_binary.stl";
+    body.scale = 0.01;
+    body.position = Eigen::Vector3d(0.0, 0.0, 10.0);
+    const cs::TriangleMesh mesh = cs::importMesh(body.meshResolved, body.scale).mesh;
+    Eigen::AlignedBox3d bounds;
+    for (const Eigen::Vector3d& v : mesh.vertices) {
+      bounds.extend(v + body.position);
+    }
+    const double below = bounds.min().y() - 1.0;  // the x–z plane at y = below misses it
+    const cw::ObstacleOutline missed = cw::obstacleOutline(body, 0, 2, below);
+    QVERIFY(missed.sectionMissed);
+    QVERIFY(!missed.section);
+    QCOMPARE(missed.polylines.size(), std::size_t{1});
+    Eigen::AlignedBox2d hull;
+    for (const Eigen::Vector2d& p : missed.polylines[0]) {
+      hull.extend(p);
+    }
+    QVERIFY(std::abs(hull.min().x() - bounds.min().x()) < 1e-9);
+    QVERIFY(std::abs(hull.max().x() - bounds.max().x()) < 1e-9);
+    QVERIFY(std::abs(hull.min().y() - bounds.min().z()) < 1e-9);
+    QVERIFY(std::abs(hull.max().y() - bounds.max().z()) < 1e-9);
+    // Through the body: a section as before.
+    const cw::ObstacleOutline cut = cw::obstacleOutline(body, 0, 2, bounds.center().y());
+    QVERIFY(cut.section && !cut.sectionMissed && !cut.polylines.empty());
   }
 
   void studyChart() {
