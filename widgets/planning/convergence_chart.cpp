@@ -232,8 +232,22 @@ void ConvergenceChart::updateAxes() {
       hi = 1.0;
     }
     const double pad = hi > lo ? 0.05 * (hi - lo) : std::max(1e-9, 0.05 * std::abs(hi));
-    yLinear_->setRange(lo - pad, hi + pad);
-    yLinear_->applyNiceNumbers();  // round tick values
+    // Round ticks, at most five: more than fit the short cost axis of the dock are
+    // elided by Qt Charts ("…"), which applyNiceNumbers() may choose.
+    const double a0 = lo - pad, a1 = hi + pad;
+    const double raw = (a1 - a0) / 3.0;
+    const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+    const double r = raw / mag;
+    const double step = (r <= 1.0   ? 1.0
+                         : r <= 2.0 ? 2.0
+                         : r <= 2.5 ? 2.5
+                         : r <= 5.0 ? 5.0
+                                    : 10.0) *
+                        mag;
+    const double first = std::floor(a0 / step) * step;
+    const int intervals = std::max(1, static_cast<int>(std::ceil((a1 - first) / step - 1e-9)));
+    yLinear_->setRange(first, first + intervals * step);
+    yLinear_->setTickCount(intervals + 1);
   }
 }
 
