@@ -1,5 +1,6 @@
 #include "widgets/editor/environment_panel.hpp"
 
+#include <QBoxLayout>
 #include <QCheckBox>
 #include <QComboBox>
 #include <QDoubleSpinBox>
@@ -81,6 +82,11 @@ EnvironmentPanel::EnvironmentPanel(MissionDocument* document, QWidget* parent)
   gravity_ = new Vector3Edit("gravity", -1e3, 1e3, 7, QString(), dynamics);
   gravity_->setSingleStep(1e-5);
   gravity_->setToolTip(tr("Gravity vector in the frame (used by the constant-gravity model)"));
+  // One component per row: three fields of seven decimals do not fit side by side in the
+  // dock (they were cut to "-0.000…").
+  if (auto* row = qobject_cast<QBoxLayout*>(gravity_->layout())) {
+    row->setDirection(QBoxLayout::TopToBottom);
+  }
   df->addRow(tr("Gravity (m/s²)"), gravity_);
   column->addWidget(dynamics);
 

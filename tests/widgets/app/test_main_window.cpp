@@ -404,6 +404,7 @@ void TestMainWindow::docksAreReadableAtTheDefaultSize() {
   QVERIFY(QTest::qWaitForWindowExposed(&w));
   QTest::qWait(50);
   for (const char* example : {"reconfiguration-t10", "reconfiguration-vacco"}) {
+    w.document()->undoStack()->setClean();  // no unsaved-changes prompt
     action(&w, (std::string("actionExample_") + example).c_str())->trigger();
     QVERIFY(planWith(w, 40, 1, 1));
     QVERIFY(w.planResult() != nullptr);
@@ -440,6 +441,7 @@ void TestMainWindow::docksAreReadableAtTheDefaultSize() {
       w.windowImage().save(shots + "/" + example + "-vehicle.png");
     }
   }
+  w.document()->undoStack()->setClean();
   action(&w, "actionExample_crater-acsz")->trigger();
   w.findChild<QDockWidget*>("environmentDock")->raise();
   QTest::qWait(100);
