@@ -38,6 +38,10 @@ Vec7 stateVector(const Vector3d& x, const Vector3d& v) {
 
 const std::vector<Matrix3d> kNoWaypoints;
 
+// Largest distance from the goal of the end slew's coast, m (|a_ext| t_e² / 2 for a goal
+// at rest): below the 1 cm goal tolerance of the built-in scenarios.
+constexpr double kMaxEndDrift = 0.005;
+
 }  // namespace
 
 AttitudePhases::AttitudePhases(const Vehicle& vehicle, const Environment& environment,
@@ -61,6 +65,15 @@ AttitudePhases::AttitudePhases(const Vehicle& vehicle, const Environment& enviro
   const double slew = std::sqrt(6.0 * std::numbers::pi * jMax / (0.5 * layout_.acs()->maxTorque));
   const double steps = std::ceil(slew / controlStep - 1e-9);
   startDuration_ = endDuration_ = steps * controlStep;
+  // The end coast ends at rest at the goal, so it comes from where the external force
+  // pushes the vehicle away from the goal: keep it within kMaxEndDrift of the goal.
+  const double aGoal =
+      environment_.force(boundary_.goalPosition, boundary_.goalVelocity, vehicle_.mass).norm() /
+      vehicle_.mass;
+  if (aGoal > 0.0) {
+    const double drift = std::floor(std::sqrt(2.0 * kMaxEndDrift / aGoal) / controlStep + 1e-9);
+    endDuration_ = std::min(endDuration_, std::max(1.0, drift) * controlStep);
+  }
   generator_ = translationalGenerator(environment_, vehicle_.mass);
   const auto n = static_cast<std::size_t>(steps);
   const Mat7 one = (generator_ * controlStep).exp();
@@ -128,6 +141,13 @@ TrajectoryPoint AttitudePhases::slewPoint(const RotationCurve& curve, double tau
   p.wrench.force.setZero();
   p.thrustAxis = s.R * axis_;
   return p;
+}
+
+Vector3d AttitudePhases::slewTorque(const RotationCurve& curve, double tau) const {
+  const RotationCurve::Sample s = curve.evalInSegment(0, std::clamp(tau, 0.0, curve.horizon()));
+  const Vector3d& J = vehicle_.inertia;
+  return J.cwiseProduct(s.omegaDot) + s.omega.cross(J.cwiseProduct(s.omega)) -
+         environment_.torque(s.R, J);
 }
 
 TrajectoryPoint AttitudePhases::startAt(const PhaseCurves& curves, double t) const {
@@ -228,10 +248,8 @@ class PhasedMotion final : public PlannedMotion {
         const double weights[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
         for (int j = 0; j < 3; ++j) {
           const double t = a + nodes[j] * (b - a);
-          const TrajectoryPoint p =
-              phase == 0 ? phases_->startAt(curves_, t) : phases_->endAt(curves_, t - ts_ - T_);
-          w.torque += weights[j] * p.wrench.torque;
-          w.force += weights[j] * p.wrench.force;
+          w.torque += weights[j] * (phase == 0 ? phases_->slewTorque(curves_.start, t)
+                                               : phases_->slewTorque(curves_.end, t - ts_ - T_));
         }
       }
       mean.torque += f * w.torque;

@@ -30,7 +30,10 @@
 /// environment model, so the coast is the matrix exponential of the linear system.
 /// t_s = t_e = the smallest whole number of control steps at least as long as a
 /// rest-to-rest half turn about the axis of largest inertia by that cubic at half the
-/// ACS torque bound, √(6π J_max / (τ_max / 2)) (34 s for the Table 1 vehicle and ACS).
+/// ACS torque bound, √(6π J_max / (τ_max / 2)) (34 s for the Table 1 vehicle and ACS);
+/// t_e is shortened where the external force at the goal would make the end coast come
+/// from more than 5 mm away (under constant gravity g: t_e ≤ √(2 · 5 mm / g), 10 s at
+/// 1e-4 m/s²), so that a goal close above a surface stays reachable.
 /// Fully actuated layouts follow the start and goal attitudes themselves: no phases.
 namespace cubeplan::planner {
 
@@ -65,6 +68,8 @@ class AttitudePhases {
   /// τ ∈ [0, t_e] of the end slew (p.t is set to t or τ).
   TrajectoryPoint startAt(const PhaseCurves& curves, double t) const;
   TrajectoryPoint endAt(const PhaseCurves& curves, double tau) const;
+  /// The control torque alone at local time τ of a slew (no translation needed).
+  Eigen::Vector3d slewTorque(const RotationCurve& curve, double tau) const;
 
   /// The slews sampled at the control step, both ends included (start: t = 0 … t_s,
   /// end: τ = 0 … t_e, local times), with their commands. Reuses storage.
