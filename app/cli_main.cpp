@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "app/plan_command.hpp"
+#include "app/vpe_command.hpp"
 #include "planner/errors.hpp"
 #include "planner/inversion.hpp"
 #include "planner/metrics.hpp"
@@ -72,6 +73,20 @@ Commands:
   check DIR
             Read DIR/trajectory.oem and DIR/attitude.aem back and compare every
             row with DIR/trajectory.csv (exit 4 if they disagree).
+  vpe --camera CAMERA.yml --leds LEDS.json --out POSES.csv IMAGE...
+            LED-marker pose estimation: find each vehicle of the LED pattern file
+            in each image (in order, tracked from one to the next) with the
+            calibrated camera (OpenCV or ROS YAML, as `calibrate` writes) and
+            write one row per image and vehicle, atomically:
+            image,vehicle,found,x,y,z,qw,qx,qy,qz,inliers,rms_px (the body pose in
+            the camera frame, x right, y down, z forward: p_cam = R p_body + t,
+            (x, y, z) = t in m, q = R). A frame without a pose gets found 0 and the
+            reason is printed.
+  vpe --bench [--frames N] [--seed S]
+            The LED pose estimation's acceptance trials on N rendered frames per
+            case (default 1000): accuracy at 1 m and 2 m, centroid error, tracking
+            and cold-start times, 2 spurious blobs + 1 occluded LED (exit 4 if a
+            figure misses its limit).
   verify    Generate the built-in example trajectory for each thruster system,
             compute its controls by inversion, execute them open loop with the
             equations of motion and report the metrics and the tracking error.
@@ -352,6 +367,9 @@ int main(int argc, char** argv) {
         }
       }
       return runBench(repetitions, threads);
+    }
+    if (args[0] == "vpe") {
+      return runVpeCommand(args);
     }
     if (args[0] == "list") {
       return runList();

@@ -581,6 +581,9 @@ LedTracker::LedTracker(CameraModel camera, std::vector<LedVehicle> vehicles,
     p.minInliers =
         options_.minInliers > 0 ? std::max(4, options_.minInliers) : std::max(4, n / 2 + 1);
     p.minInliers = std::min(p.minInliers, n);
+    p.coldMinInliers = options_.coldMinInliers > 0
+                           ? std::clamp(options_.coldMinInliers, p.minInliers, n)
+                           : std::max(p.minInliers, n - 3);
     // Base triples: well-shaped (area over the longest side squared), greedily chosen so
     // that no two share a pair of LEDs; at most 8.
     struct Candidate {
@@ -647,6 +650,23 @@ LedTrackResult LedTracker::process(const Image& image, double time) {
   std::vector<bool> available(spots.size(), true);
   std::vector<bool> done(nv, false);
 
+  // A cold-start fit with the gates above and a stricter residual when it rests on few
+  // LEDs.
+  auto coldFit = [&](std::size_t v, const Matches& m) {
+    Fit fit = fitPose(ctx, patterns_[v], prepared_[v].coldMinInliers, m, available);
+    const int n = static_cast<int>(patterns_[v].leds.size());
+    const double strict = 2.0 / 3.0 * options_.maxRmsPx;
+    if (fit.ok && fit.inliers < n - 2 && fit.rms > strict) {
+      fit.ok = false;
+      fit.status = PoseStatus::PoorFit;
+      std::ostringstream s;
+      s.precision(3);
+      s << "RMS residual " << fit.rms << " px over only " << fit.inliers << " of " << n
+        << " LEDs (gate " << strict << " px)";
+      fit.reason = s.str();
+    }
+    return fit;
+  };
   auto take = [&](std::size_t v, Fit&& fit, bool tracked) {
     for (int s : fit.matches)
       if (s >= 0)
@@ -700,6 +720,17 @@ LedTrackResult LedTracker::process(const Image& image, double time) {
         }
         break;
       }
+      bool starved = false;
+      for (std::size_t v : pending)
+        if (static_cast<int>(free.size()) < prepared_[v].coldMinInliers) {
+          fits[v].status = PoseStatus::TooFewLeds;
+          fits[v].reason = std::to_string(free.size()) + " unclaimed spots, a pose needs " +
+                           std::to_string(prepared_[v].coldMinInliers) + " LEDs";
+          done[v] = true;
+          starved = true;
+        }
+      if (starved)
+        continue;
       // Bearings of the free spots.
       const Eigen::Matrix3d Kinv = camera_.K.inverse();
       std::vector<Eigen::Vector3d> bearing(spots.size());
@@ -729,7 +760,7 @@ LedTrackResult LedTracker::process(const Image& image, double time) {
               for (std::size_t v : pending) {
                 const auto& leds = patterns_[v].leds;
                 const int n = static_cast<int>(leds.size());
-                const int strongHits = std::max(prepared_[v].minInliers, n - 1);
+                const int strongHits = std::max(prepared_[v].coldMinInliers, n - 1);
                 Hypothesis& h = best[v];
                 for (const auto& base : prepared_[v].baseTriples) {
                   const std::array<Eigen::Vector3d, 3> X{leds[static_cast<std::size_t>(base[0])],
@@ -795,7 +826,7 @@ LedTrackResult LedTracker::process(const Image& image, double time) {
           }
       if (strong >= 0) {
         const auto v = static_cast<std::size_t>(strong);
-        Fit fit = fitPose(ctx, patterns_[v], prepared_[v].minInliers, best[v].matches, available);
+        Fit fit = coldFit(v, best[v].matches);
         if (fit.ok)
           take(v, std::move(fit), false);
         else
@@ -812,12 +843,13 @@ LedTrackResult LedTracker::process(const Image& image, double time) {
       for (std::size_t v : pending) {
         const Hypothesis& h = best[v];
         Fit fit;
-        if (h.hits < 4) {
+        if (h.hits < prepared_[v].coldMinInliers) {
           fit.status = PoseStatus::NoVehicle;
           fit.reason = "no match of the pattern (at best " + std::to_string(h.hits) + " of " +
-                       std::to_string(patterns_[v].leds.size()) + " LEDs)";
+                       std::to_string(patterns_[v].leds.size()) + " LEDs, a pose needs " +
+                       std::to_string(prepared_[v].coldMinInliers) + ")";
         } else {
-          fit = fitPose(ctx, patterns_[v], prepared_[v].minInliers, h.matches, available);
+          fit = coldFit(v, h.matches);
         }
         ranked.push_back({v, std::move(fit)});
       }

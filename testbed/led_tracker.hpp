@@ -56,9 +56,14 @@ struct LedTrackerOptions {
   /// px: after a fit, a matched LED whose residual exceeds this (a merged or stray spot)
   /// is dropped and the pose fitted again, one at a time, the worst first.
   double outlierPx = 1.0;
-  /// LEDs a pose needs; 0: max(4, ⌊n/2⌋ + 1) for a pattern of n LEDs (5 of 8).
+  /// LEDs a tracked pose needs; 0: max(4, ⌊n/2⌋ + 1) for a pattern of n LEDs (5 of 8).
   int minInliers = 0;
-  double maxRmsPx = 1.0;     ///< px: the largest RMS reprojection residual of a pose
+  /// LEDs a cold-start pose needs (no prediction to lean on, so chance alignments of
+  /// clutter must be ruled out); 0: max(minInliers, n − 3) (5 of 8).
+  int coldMinInliers = 0;
+  /// px: the largest RMS residual of a pose; a cold-start pose on fewer than n − 2 LEDs
+  /// must stay within two thirds of it (chance alignments of clutter fit 5 points loosely).
+  double maxRmsPx = 0.75;
   double minRange = 0.1;     ///< m: a pose nearer than this (or behind) is refused
   double minSigmaPx = 0.05;  ///< px: the floor of the residual σ that scales the covariance
 };
@@ -158,6 +163,7 @@ class LedTracker : public PoseSource {
   struct Pattern {
     std::vector<std::array<int, 3>> baseTriples;
     int minInliers = 4;
+    int coldMinInliers = 4;
   };
 
   CameraModel camera_;

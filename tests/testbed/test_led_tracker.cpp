@@ -158,3 +158,111 @@ TEST(LedTracker, ClutterAndOcclusion) {
   EXPECT_LE(s.depthRms, 2 * 4e-3);
   EXPECT_LE(s.rotationRmsDeg, 2 * 0.5);
 }
+
+// Every unusable frame gets "no pose" with its reason, and no vehicle is reported.
+TEST(LedTracker, BadFramesGiveNoPoseWithTheReason) {
+  const tb::CameraModel camera = tb::trialCamera();
+  const auto patterns = tb::trialPatterns(2);
+  tb::LedTracker tracker(camera, patterns);
+  auto statusOf = [&](const tb::Image& image) {
+    const tb::LedTrackResult r = tracker.process(image, 0.0);
+    EXPECT_EQ(r.frame.poses.size(), 2u);
+    EXPECT_EQ(r.frame.poses[0].status, r.frame.poses[1].status);
+    EXPECT_FALSE(r.frame.poses[0].found());
+    EXPECT_FALSE(r.frame.poses[0].reason.empty());
+    return r.frame.poses[0].status;
+  };
+  tb::Image black{640, 480, 1, std::vector<std::uint8_t>(640 * 480, 0)};
+  EXPECT_EQ(statusOf(black), tb::PoseStatus::BlackImage);
+  tb::Image white{640, 480, 1, std::vector<std::uint8_t>(640 * 480, 255)};
+  EXPECT_EQ(statusOf(white), tb::PoseStatus::SaturatedImage);
+  tb::Image small{320, 240, 1, std::vector<std::uint8_t>(320 * 240, 10)};
+  EXPECT_EQ(statusOf(small), tb::PoseStatus::WrongSize);
+  EXPECT_EQ(statusOf(tb::Image{}), tb::PoseStatus::WrongSize);
+  tb::Image torn{640, 480, 1, std::vector<std::uint8_t>(1000, 10)};
+  EXPECT_EQ(statusOf(torn), tb::PoseStatus::WrongSize);
+  // A frame of clutter only: no vehicle.
+  tb::LedRenderOptions o;
+  o.spuriousBlobs = 9;
+  tb::CameraPose away;
+  away.t = Eigen::Vector3d(0, 0, -1);
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    o.seed = seed;
+    const auto frame = tb::renderLeds(camera, {patterns[0]}, {away}, o);
+    EXPECT_EQ(statusOf(frame.image), tb::PoseStatus::NoVehicle) << "seed " << seed;
+  }
+  // Too few LEDs: 5 of 8 hidden (3 spots), or 4 hidden (4 spots; a pose needs 5).
+  tb::CameraPose front;
+  front.t = Eigen::Vector3d(0.02, -0.01, 1.0);
+  o.spuriousBlobs = 0;
+  o.occluded = {{0, 0}, {0, 2}, {0, 4}, {0, 6}, {0, 7}};
+  EXPECT_EQ(statusOf(tb::renderLeds(camera, {patterns[0]}, {front}, o).image),
+            tb::PoseStatus::TooFewLeds);
+  o.occluded = {{0, 0}, {0, 2}, {0, 4}, {0, 6}};
+  const auto four = tracker.process(tb::renderLeds(camera, {patterns[0]}, {front}, o).image, 0.0);
+  EXPECT_FALSE(four.frame.poses[0].found());
+  EXPECT_EQ(four.frame.poses[0].status, tb::PoseStatus::TooFewLeds) << four.frame.poses[0].reason;
+  EXPECT_FALSE(four.frame.poses[1].found());
+  // And the same vehicle with every LED is found, then lost in a black frame and found
+  // again by the cold start.
+  o.occluded.clear();
+  const auto image = tb::renderLeds(camera, {patterns[0]}, {front}, o).image;
+  EXPECT_TRUE(tracker.process(image, 1.0).frame.poses[0].found());
+  EXPECT_EQ(tracker.process(black, 2.0).frame.poses[0].status, tb::PoseStatus::BlackImage);
+  const auto again = tracker.process(image, 3.0);
+  ASSERT_TRUE(again.frame.poses[0].found());
+  EXPECT_FALSE(again.matches[0].tracked);
+  EXPECT_NEAR((again.frame.poses[0].t - front.t).norm(), 0.0, 0.01);
+  EXPECT_TRUE(tracker.process(image, 4.0).matches[0].tracked);
+}
+
+// Clutter alone, many frames: never a pose (no confident wrong pose).
+TEST(LedTracker, NeverAPoseFromClutter) {
+  const tb::CameraModel camera = tb::trialCamera();
+  const auto patterns = tb::trialPatterns(3);
+  tb::LedTracker tracker(camera, patterns);
+  tb::LedRenderOptions o;
+  tb::CameraPose away;
+  away.t = Eigen::Vector3d(0, 0, -1);
+  int poses = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    o.seed = seed;
+    o.spuriousBlobs = 4 + static_cast<int>(seed % 9);
+    const auto r = tracker.process(tb::renderLeds(camera, {patterns[0]}, {away}, o).image, 0.0);
+    for (const auto& e : r.frame.poses)
+      poses += e.found() ? 1 : 0;
+  }
+  EXPECT_EQ(poses, 0);
+}
+
+// The pose source interface: a provider of frames feeds next() until it ends.
+TEST(LedTracker, IsAPoseSource) {
+  const tb::CameraModel camera = tb::trialCamera();
+  const auto patterns = tb::trialPatterns(2);
+  int k = 0;
+  tb::LedTracker tracker(
+      camera, patterns, {}, [&](std::stop_token) -> std::optional<tb::TimedImage> {
+        if (k == 3)
+          return std::nullopt;
+        tb::CameraPose p;
+        p.t = Eigen::Vector3d(0.01 * k, 0, 1.2);
+        tb::LedRenderOptions o;
+        o.seed = static_cast<std::uint64_t>(k + 1);
+        return tb::TimedImage{tb::renderLeds(camera, {patterns[1]}, {p}, o).image, 0.1 * k++};
+      });
+  tb::PoseSource& source = tracker;
+  EXPECT_EQ(source.vehicles(), (std::vector<std::string>{"chaser", "target"}));
+  std::stop_source stop;
+  int frames = 0;
+  while (auto f = source.next(stop.get_token())) {
+    ASSERT_EQ(f->poses.size(), 2u);
+    EXPECT_FALSE(f->poses[0].found());
+    EXPECT_TRUE(f->poses[1].found()) << f->poses[1].reason;
+    EXPECT_NEAR(f->poses[1].t.x(), 0.01 * frames, 1e-3);
+    EXPECT_DOUBLE_EQ(f->time, 0.1 * frames);
+    ++frames;
+  }
+  EXPECT_EQ(frames, 3);
+  stop.request_stop();
+  EXPECT_FALSE(source.next(stop.get_token()));
+}
