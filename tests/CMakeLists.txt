@@ -181,3 +181,13 @@ cli_case(plots.help_documents_no_plots "--no-plots.*bench --study" --help)
 cli_case(plots.study_bad_samples_list "invalid input: --samples-list: .*'x'"
          bench --study --samples-list 30,x --out ${out}/x)
 cli_exit(plots.bench_study_option_needs_study 2 bench --placements 2)
+
+# vpe (LED pose estimation): rendered frames of tests/data/vpe (written by this project's
+# renderer: the trial camera and patterns, chaser at 1 m; frame2 with 2 spurious blobs).
+set(vpe ${CMAKE_CURRENT_SOURCE_DIR}/data/vpe)
+cli_case(vpe.poses "frame2.png: chaser at \\(0.0[67][0-9]*, -0.030[0-9]*, 0.99[0-9]*\\) m.*black.png: chaser: no pose \\(black image.*wrote"
+         vpe --camera ${vpe}/camera.yml --leds ${vpe}/leds.json --out ${out}/vpe/poses.csv
+         ${vpe}/frame0.png ${vpe}/frame1.png ${vpe}/frame2.png ${vpe}/black.png)
+cli_exit(vpe.missing_camera 3 vpe --camera ${vpe}/missing.yml --leds ${vpe}/leds.json
+         --out ${out}/vpe/x.csv ${vpe}/frame0.png)
+cli_exit(vpe.no_images 2 vpe --camera ${vpe}/camera.yml --leds ${vpe}/leds.json --out ${out}/vpe/x.csv)
