@@ -154,7 +154,7 @@ int runBench(long long frames, std::uint64_t seed) {
               100.0 * cold.withinTwice);
   line("cold start, median", tb::quantile(cold.frameMs, 0.5), 50.0, "ms");
   line("cold start, p99", tb::quantile(cold.frameMs, 0.99), 50.0, "ms");
-  std::printf("times are wall clock on this machine, one thread; %s\n",
+  std::printf("times are CPU time of the one thread that runs the tracker; %s\n",
               pass ? "every figure within its limit" : "a figure MISSED its limit");
   return pass ? kExitOk : kExitCheckFailed;
 }

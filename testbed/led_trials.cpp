@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -132,10 +133,13 @@ LedTrialStats runLedTrials(const LedTrialOptions& o, const LedAccuracyLimits& li
     ro.seed = o.seed + static_cast<std::uint64_t>(k);
     const LedRendering frame =
         renderLeds(camera, {patterns[static_cast<std::size_t>(visible)]}, {truth}, ro);
-    const auto t0 = std::chrono::steady_clock::now();
+    // The thread's CPU time: what one core spends, whatever else the machine runs.
+    timespec c0{}, c1{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
     const LedTrackResult r = tracker.process(frame.image, time);
-    const auto t1 = std::chrono::steady_clock::now();
-    st.frameMs.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
+    st.frameMs.push_back(1e3 * static_cast<double>(c1.tv_sec - c0.tv_sec) +
+                         1e-6 * static_cast<double>(c1.tv_nsec - c0.tv_nsec));
     ++st.frames;
     // Centroids of isolated spots against where they were drawn.
     std::vector<Eigen::Vector2d> drawn;

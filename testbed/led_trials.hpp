@@ -54,10 +54,12 @@ struct LedTrialStats {
   double meanNees = 0;  ///< mean of eᵀ Σ⁻¹ e over found frames (6 for a consistent Σ)
   /// Fraction of frames with the right vehicle and its errors within twice the limits.
   double withinTwice = 0;
-  std::vector<double> frameMs;  ///< wall time of LedTracker::process per frame, ms
+  /// CPU time of the calling thread in LedTracker::process per frame, ms (one core's
+  /// work, independent of what else the machine runs).
+  std::vector<double> frameMs;
 };
 
-/// Runs the trials; deterministic for given options (except frameMs).
+/// Runs the trials on the calling thread; deterministic for given options (but frameMs).
 LedTrialStats runLedTrials(const LedTrialOptions& options, const LedAccuracyLimits& limits = {});
 
 /// The q-quantile (0..1) of `values` (nearest rank); 0 when empty.
