@@ -308,3 +308,12 @@ cli_case(testbed_fly_bad_address "invalid input: --connect: 'nowhere' is not HOS
 cli_case(testbed_fly_refused "127.0.0.1:1: cannot connect"
          testbed fly ${CMAKE_CURRENT_SOURCE_DIR}/data/link --connect 127.0.0.1:1)
 cli_case(help_documents_testbed_fly "testbed fly DIR --connect HOST:PORT" --help)
+# vpe (LED pose estimation): rendered frames of tests/data/vpe (written by this project's
+# renderer: the trial camera and patterns, chaser at 1 m; frame2 with 2 spurious blobs).
+set(vpe ${CMAKE_CURRENT_SOURCE_DIR}/data/vpe)
+cli_case(vpe.poses "frame2.png: chaser at \\(0.0[67][0-9]*, -0.030[0-9]*, 0.99[0-9]*\\) m.*black.png: chaser: no pose \\(black image.*wrote"
+         vpe --camera ${vpe}/camera.yml --leds ${vpe}/leds.json --out ${out}/vpe/poses.csv
+         ${vpe}/frame0.png ${vpe}/frame1.png ${vpe}/frame2.png ${vpe}/black.png)
+cli_exit(vpe.missing_camera 3 vpe --camera ${vpe}/missing.yml --leds ${vpe}/leds.json
+         --out ${out}/vpe/x.csv ${vpe}/frame0.png)
+cli_exit(vpe.no_images 2 vpe --camera ${vpe}/camera.yml --leds ${vpe}/leds.json --out ${out}/vpe/x.csv)
