@@ -605,9 +605,10 @@ TEST(ScenarioErrors, NonPositiveSizesAndMasses) {
 }
 
 TEST(ScenarioErrors, ThrusterPresetsAndCustomLayouts) {
-  expectError(with(minimal(), "/vehicle", {{"thrusters", "acs+y"}}), "vehicle.thrusters",
-              "expected one of \"acs+z\", \"acs-x\", \"vacco\", \"t10\", \"custom\", found "
-              "\"acs+y\"");
+  expectError(
+      with(minimal(), "/vehicle", {{"thrusters", "acs+y"}}), "vehicle.thrusters",
+      "expected one of \"acs+z\", \"acs-x\", \"vacco\", \"t10\", \"airtable\", \"custom\", found "
+      "\"acs+y\"");
   // ThrusterLayout's messages, prefixed with the JSON path.
   expectError(with(full(), "/vehicle/custom_layout/thrusters/1/direction", {0, 0, 0}),
               "vehicle.custom_layout.thrusters[1].direction", "");
