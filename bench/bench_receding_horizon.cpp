@@ -2,13 +2,15 @@
 // one thread, in the closed loop of airtable-docking against the simulated puck: each
 // benchmark iteration is one 50 ms cycle (pose sample, estimate, re-plan with the wall-time
 // deadline, fan commands); the simulator's step is not timed. Episodes (seeds 1, 2, …, start
-// offset ±10 cm / ±20°) restart when the puck docks. Counters: the cycle time's p50, p99
-// and max in ms, and the fraction of cycles that found a feasible plan.
+// offset ±10 cm / ±20°) restart when the puck docks. Counters: the cycle's wall time p50,
+// p99 and max in ms, the same for the thread's CPU time (cpu_*: the cost on a core of its
+// own), and the fraction of cycles that found a feasible plan.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <memory>
 #include <numbers>
 
@@ -20,6 +22,14 @@ namespace tb = cubeplan::testbed;
 namespace cs = cubeplan::scene;
 
 namespace {
+
+// CPU time of the calling thread, ms: what the cycle costs on a core of its own (the wall
+// time also counts the waits of a shared machine).
+double threadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
 
 struct Episode {
   std::unique_ptr<tb::PuckSimulator> sim;
@@ -65,10 +75,11 @@ void BM_ReplanCycle(benchmark::State& state) {
   rh.lockStep = false;  // the hard wall-time deadline
   std::uint64_t seed = 1;
   Episode e = startEpisode(s, seed, rh);
-  std::vector<double> ms;
+  std::vector<double> ms, cpu;
   int feasible = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = threadCpuMs();
     if (!e.first) {
       e.estimator->update(e.sim->measurePose());
     }
@@ -77,6 +88,7 @@ void BM_ReplanCycle(benchmark::State& state) {
     const std::vector<double> u =
         e.planner->cycle(e.sim->time(), tb::engineState(e.estimator->state(), e.z), &rep);
     const auto t1 = std::chrono::steady_clock::now();
+    cpu.push_back(threadCpuMs() - c0);
     ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
     feasible += rep.feasible ? 1 : 0;
     state.PauseTiming();
@@ -91,14 +103,17 @@ void BM_ReplanCycle(benchmark::State& state) {
     }
     state.ResumeTiming();
   }
-  std::sort(ms.begin(), ms.end());
-  auto q = [&ms](double p) {
-    return ms[std::min(ms.size() - 1, static_cast<std::size_t>(
-                                          std::ceil(p * static_cast<double>(ms.size())) - 1))];
+  auto q = [](std::vector<double> v, double p) {
+    std::sort(v.begin(), v.end());
+    const auto k = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size())) - 1);
+    return v[std::min(v.size() - 1, k)];
   };
-  state.counters["p50_ms"] = q(0.5);
-  state.counters["p99_ms"] = q(0.99);
-  state.counters["max_ms"] = ms.back();
+  state.counters["p50_ms"] = q(ms, 0.5);
+  state.counters["p99_ms"] = q(ms, 0.99);
+  state.counters["max_ms"] = q(ms, 1.0);
+  state.counters["cpu_p50_ms"] = q(cpu, 0.5);
+  state.counters["cpu_p99_ms"] = q(cpu, 0.99);
+  state.counters["cpu_max_ms"] = q(cpu, 1.0);
   state.counters["feasible"] = static_cast<double>(feasible) / static_cast<double>(ms.size());
   state.counters["episodes"] = static_cast<double>(seed);
 }

@@ -35,8 +35,9 @@ const PresetInfo kPresets[] = {
     {"acs-x", "ACS±X", "Reaction wheels and a thruster pair along body ±x"},
     {"vacco", "VACCO", "Five cold-gas valves on the bottom face, no wheels"},
     {"t10", "T10", "Ten thrusters, fully actuated, no wheels"},
+    {"airtable", "Air table (6 fans)", "Six in-plane fans of the air-table model (air table only)"},
     {"custom", "Custom (JSON file)", "A layout of your own, loaded from a JSON file"}};
-constexpr int kCustom = 4;
+constexpr int kCustom = 5;
 
 QString vec(const Eigen::Vector3d& v) {
   return QStringLiteral("(%1, %2, %3)")
