@@ -574,7 +574,9 @@ void TestMainWindow::planThroughTheGui() {
   QVERIFY(w.sceneView()->hasPlan());
   QCOMPARE(w.convergenceChart()->iterations().size(), std::size_t(2));
   QCOMPARE(w.resultsPanel()->result(), result);
-  QCOMPARE(w.playbackBar()->duration(), 300.0);
+  // The whole motion: the thrust phase's 300 s and the attitude slews at both ends.
+  QCOMPARE(w.playbackBar()->duration(), result->plan.timeline->duration());
+  QVERIFY(w.playbackBar()->duration() > 300.0);
   w.playbackBar()->setTime(150.0);
   QCOMPARE(w.sceneView()->playbackTime(), 150.0);
   QCOMPARE(w.resultsPanel()->cursorTime(), 150.0);
@@ -586,8 +588,11 @@ void TestMainWindow::planThroughTheGui() {
   const QString commands = dir.filePath("commands.csv");
   QVERIFY(w.exportCommands(commands));
   const planner::CommandSequence seq = planner::parseCommandsCsv(readAll(commands).toStdString());
-  QCOMPARE(seq.t.size(), std::size_t(3001));  // 10 Hz over 300 s, both ends
-  QCOMPARE(seq.t.back(), 300.0);
+  // 10 Hz over the whole motion (368 s: 300 s of thrust and a 34 s slew at each end),
+  // both ends.
+  const double T = result->plan.timeline->duration();
+  QCOMPARE(seq.t.size(), static_cast<std::size_t>(std::lround(10.0 * T)) + 1);
+  QCOMPARE(seq.t.back(), T);
   QVERIFY(readAll(commands).startsWith("t,force_x,force_y,force_z,torque_x,torque_y,torque_z,"));
   QVERIFY(w.exportTrajectory(dir.filePath("trajectory.csv")));
   QVERIFY(readAll(dir.filePath("trajectory.csv")).startsWith("t,x,y,z,vx,vy,vz,qw,qx,qy,qz"));

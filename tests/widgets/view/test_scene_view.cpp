@@ -196,14 +196,25 @@ class TestSceneView : public QObject {
     QVERIFY(view.objectAt(view.project(s.obstacles[0].position)) == ObjectRef::obstacle(0));
 
     // The path where its points project, away from the vehicle and not behind obstacles.
+    // The vehicle box is drawn over the path wherever it projects: skip the points inside
+    // the projection of its bounding sphere (0.17 m: half the 0.1 × 0.1 × 0.3 m diagonal).
+    const Eigen::Vector3d centre = view.vehiclePose().translation();
+    double vehiclePx = 0.0;
+    for (int axis = 0; axis < 3; ++axis) {
+      const QPointF d = view.project(centre + 0.17 * Eigen::Vector3d::Unit(axis)) - vehicle;
+      vehiclePx = std::max(vehiclePx, std::hypot(d.x(), d.y()));
+    }
     int tested = 0, shown = 0;
     const auto& pts = q.plan.trajectory.points;
-    for (std::size_t k = 0; k < pts.size(); k += 10) {
+    for (std::size_t k = 0; k < pts.size(); k += 5) {
       const Eigen::Vector3d p = pts[k].state.x;
-      if ((p - view.vehiclePose().translation()).norm() < 0.3) {
+      if ((p - centre).norm() < 0.3) {
         continue;
       }
       const QPointF at = view.project(p);
+      if (std::hypot(at.x() - vehicle.x(), at.y() - vehicle.y()) < vehiclePx + 2.0) {
+        continue;  // behind the vehicle as drawn
+      }
       if (!view.objectAt(at).isNone()) {
         continue;  // an obstacle, start or goal is in front of (or around) this point
       }
