@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <optional>
 #include <sstream>
 #include <stop_token>
@@ -91,6 +92,15 @@ int runVpe(const std::string& cameraPath, const std::string& ledsPath, const std
   } catch (const tb::ImageError& e) {
     std::fprintf(stderr, "cubeplan-cli: invalid input: %s\n", e.what());
     return kExitInvalidInput;
+  }
+  // Like `plan --out DIR`, a missing folder of the output file is created.
+  const std::filesystem::path parent = std::filesystem::path(out).parent_path();
+  std::error_code ec;
+  if (!parent.empty() && !std::filesystem::exists(parent, ec)) {
+    std::filesystem::create_directories(parent, ec);
+    if (ec) {
+      throw scene::FileWriteError(out, "cannot create its folder: " + ec.message());
+    }
   }
   scene::writeFileAtomically(out, csv.str());
   std::printf("%d of %d image-vehicle pairs with a pose; wrote %s\n", found, rows, out.c_str());

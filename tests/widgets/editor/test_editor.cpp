@@ -554,7 +554,8 @@ void TestEditor::customLayoutFiles() {
   widgets::VehiclePanel panel(&doc);
   QVERIFY(panel.loadCustomLayoutFile(good));
   QCOMPARE(QString::fromStdString(doc.scenario().vehicle.thrusters), QString("custom"));
-  QCOMPARE(child<QComboBox>(&panel, "layout")->currentIndex(), 4);
+  QComboBox* layoutBox = child<QComboBox>(&panel, "layout");
+  QCOMPARE(layoutBox->currentIndex(), layoutBox->count() - 1);  // "Custom", after the presets
   QCOMPARE(child<QTableWidget>(&panel, "actuators")->rowCount(), 5);
   QVERIFY(doc.problem().isEmpty());
 
