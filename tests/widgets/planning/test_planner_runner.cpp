@@ -96,7 +96,7 @@ class PlannerRunnerTest : public QObject {
       QVERIFY((p.col(0) - s.start.x).norm() < 1e-9);
       QVERIFY((p.col(p.cols() - 1) - s.goal.position).norm() < 1e-9);
     }
-    QCOMPARE(paths->statistics.iteration, progress.count() - 1);       // the latest one
+    QCOMPARE(paths->statistics.iteration, progress.count() - 1);  // the latest one
     QVERIFY(!r->plan.trajectory.points.empty());
     QCOMPARE(r->layout.name(), s.vehicle.layout().name());
     QCOMPARE(r->scenario.planner.samples, 60);
