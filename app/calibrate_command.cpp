@@ -38,16 +38,6 @@ struct InvalidInput {
   std::string message;
 };
 
-bool isImageFile(const fs::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  for (const char* e : {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm"})
-    if (ext == e)
-      return true;
-  return false;
-}
-
 std::vector<std::string> expandInputs(const std::vector<std::string>& inputs) {
   std::vector<std::string> files;
   for (const auto& in : inputs) {
@@ -55,7 +45,7 @@ std::vector<std::string> expandInputs(const std::vector<std::string>& inputs) {
     if (fs::is_directory(in, ec)) {
       std::vector<std::string> inside;
       for (const auto& e : fs::directory_iterator(in, ec))
-        if (e.is_regular_file() && isImageFile(e.path()))
+        if (e.is_regular_file() && tb::isImageFile(e.path().string()))
           inside.push_back(e.path().string());
       if (ec)
         throw InvalidInput{in + ": cannot list the folder (" + ec.message() + ")"};

@@ -14,16 +14,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-bool isImageFile(const fs::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  for (const char* e : {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm"})
-    if (ext == e)
-      return true;
-  return false;
-}
-
 /// A camera frame as an 8-bit image (grey stays grey; anything else becomes B, G, R).
 Image frameToImage(const cv::Mat& frame) {
   cv::Mat m = frame;
@@ -307,7 +297,7 @@ void CalibrationSession::addFiles(std::vector<std::string> paths) {
       if (fs::is_directory(p, ec)) {
         std::vector<std::string> inside;
         for (const auto& e : fs::directory_iterator(p, ec))
-          if (e.is_regular_file() && isImageFile(e.path()))
+          if (e.is_regular_file() && isImageFile(e.path().string()))
             inside.push_back(e.path().string());
         if (inside.empty())
           s.errors.push_back(p + ": the folder holds no image files");

@@ -1,12 +1,26 @@
 #include "testbed/image.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <string_view>
 
 #include "scene/atomic_file.hpp"
 
 namespace cubeplan::testbed {
+
+bool isImageFile(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  for (const char* e : {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm"}) {
+    if (ext == e) {
+      return true;
+    }
+  }
+  return false;
+}
 
 Image readImage(const std::string& path, bool colour) {
   cv::Mat m;

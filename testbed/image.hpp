@@ -28,6 +28,10 @@ struct ImageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// True for the file names whose extension (any case) is one of the image formats the
+/// folder sources read: .png .jpg .jpeg .bmp .tif .tiff .pgm .ppm.
+bool isImageFile(const std::string& path);
+
 /// Reads an image file (PNG, JPEG, ...: what OpenCV's imgcodecs decodes) as grey (1
 /// channel) or colour (3 channels, B G R).
 Image readImage(const std::string& path, bool colour = false);
