@@ -535,28 +535,10 @@ int runReplay(const std::string& dir) {
       scene::parseScenario(plan["scenario"].dump(), (d / "plan.json").string(), d.string());
   const scene::Scenario& s = loaded.scenario;
   // First trajectory row: the state the plan starts from.
-  std::istringstream traj(readText(d / "trajectory.csv"));
-  std::string line;
-  std::getline(traj, line);
-  if (!std::getline(traj, line)) {
-    throw planner::InvalidInput((d / "trajectory.csv").string(), "has no data row");
-  }
-  double v[14];
-  const char* p = line.c_str();
-  for (double& x : v) {
-    char* end = nullptr;
-    x = std::strtod(p, &end);
-    if (end == p) {
-      throw planner::InvalidInput((d / "trajectory.csv").string(), "line 2: expected 14 numbers");
-    }
-    p = end + (*end == ',' ? 1 : 0);
-  }
+  const planner::TrajectoryRows traj =
+      planner::parseTrajectoryCsv(readText(d / "trajectory.csv"), (d / "trajectory.csv").string());
   // The plan must start where the vehicle is: its first row against the scenario's start.
-  planner::State first;
-  first.x = Eigen::Vector3d(v[1], v[2], v[3]);
-  first.v = Eigen::Vector3d(v[4], v[5], v[6]);
-  first.R = planner::so3::fromQuaternion(Eigen::Quaterniond(v[7], v[8], v[9], v[10]));
-  first.w = Eigen::Vector3d(v[11], v[12], v[13]);
+  const planner::State& first = traj.states.front();
   constexpr double kStartAttitude = 0.1;   // deg
   constexpr double kStartRate = 1e-5;      // rad/s
   constexpr double kStartPosition = 1e-6;  // m (and m/s): the rows hold 12 digits
@@ -620,26 +602,7 @@ int runCheck(const std::string& dir) {
       scene::parseScenario(plan["scenario"].dump(), (d / "plan.json").string(), d.string());
   const planner::CcsdsFrame frame = planner::ccsdsFrameFor(loaded.scenario.environment.model);
   const std::string csvPath = (d / "trajectory.csv").string();
-  std::istringstream csv(readText(csvPath));
-  std::string line;
-  std::getline(csv, line);
-  std::vector<std::array<double, 14>> rows;
-  for (int lineNo = 2; std::getline(csv, line); ++lineNo) {
-    if (line.empty())
-      continue;
-    std::array<double, 14> v{};
-    const char* p = line.c_str();
-    for (double& x : v) {
-      char* end = nullptr;
-      x = std::strtod(p, &end);
-      if (end == p) {
-        throw planner::InvalidInput(csvPath,
-                                    "line " + std::to_string(lineNo) + ": expected 14 numbers");
-      }
-      p = end + (*end == ',' ? 1 : 0);
-    }
-    rows.push_back(v);
-  }
+  const planner::TrajectoryRows rows = planner::parseTrajectoryCsv(readText(csvPath), csvPath);
   const planner::OemEphemeris oem =
       planner::parseOem(readText(d / "trajectory.oem"), (d / "trajectory.oem").string());
   const planner::AemEphemeris aem =
@@ -652,25 +615,23 @@ int runCheck(const std::string& dir) {
   if (oem.startTime != aem.startTime || oem.stopTime != aem.stopTime) {
     problems.push_back("trajectory.oem and attitude.aem cover different time spans");
   }
-  if (oem.t.size() != rows.size() || aem.t.size() != rows.size()) {
-    problems.push_back("row counts differ: trajectory.csv " + std::to_string(rows.size()) +
+  if (oem.t.size() != rows.t.size() || aem.t.size() != rows.t.size()) {
+    problems.push_back("row counts differ: trajectory.csv " + std::to_string(rows.t.size()) +
                        ", trajectory.oem " + std::to_string(oem.t.size()) + ", attitude.aem " +
                        std::to_string(aem.t.size()));
   }
   double dt = 0, dx = 0, dv = 0, dR = 0, dw = 0;
   double xMax = 0, vMax = 0;  // the largest |position| and |velocity| in trajectory.csv
-  const std::size_t n = std::min({rows.size(), oem.t.size(), aem.t.size()});
+  const std::size_t n = std::min({rows.t.size(), oem.t.size(), aem.t.size()});
   for (std::size_t k = 0; k < n; ++k) {
-    const std::array<double, 14>& r = rows[k];
-    xMax = std::max(xMax, Eigen::Vector3d(r[1], r[2], r[3]).norm());
-    vMax = std::max(vMax, Eigen::Vector3d(r[4], r[5], r[6]).norm());
-    const Eigen::Matrix3d R =
-        planner::so3::fromQuaternion(Eigen::Quaterniond(r[7], r[8], r[9], r[10]));
-    dt = std::max({dt, std::abs(oem.t[k] - r[0]), std::abs(aem.t[k] - r[0])});
-    dx = std::max(dx, (oem.position[k] - Eigen::Vector3d(r[1], r[2], r[3])).norm());
-    dv = std::max(dv, (oem.velocity[k] - Eigen::Vector3d(r[4], r[5], r[6])).norm());
-    dR = std::max(dR, planner::so3::angleBetween(aem.attitude[k], R));
-    dw = std::max(dw, (aem.rate[k] - Eigen::Vector3d(r[11], r[12], r[13])).norm());
+    const planner::State& r = rows.states[k];
+    xMax = std::max(xMax, r.x.norm());
+    vMax = std::max(vMax, r.v.norm());
+    dt = std::max({dt, std::abs(oem.t[k] - rows.t[k]), std::abs(aem.t[k] - rows.t[k])});
+    dx = std::max(dx, (oem.position[k] - r.x).norm());
+    dv = std::max(dv, (oem.velocity[k] - r.v).norm());
+    dR = std::max(dR, planner::so3::angleBetween(aem.attitude[k], r.R));
+    dw = std::max(dw, (aem.rate[k] - r.w).norm());
   }
   // trajectory.csv holds every value exactly (shortest round trip), the OEM and AEM 16
   // significant digits (km, km/s) and the CCSDS time tags microseconds: positions and
@@ -684,7 +645,7 @@ int runCheck(const std::string& dir) {
       "trajectory.csv (%zu rows):\n  largest differences: time %.1e s, position %.1e m, "
       "velocity %.1e m/s, attitude %.1e rad, rate %.1e rad/s\n",
       planner::ccsdsFrameName(oem.frame), oem.t.size(), aem.t.size(), oem.startTime.c_str(),
-      oem.stopTime.c_str(), oem.timeSystem.c_str(), rows.size(), dt, dx, dv, dR, dw);
+      oem.stopTime.c_str(), oem.timeSystem.c_str(), rows.t.size(), dt, dx, dv, dR, dw);
   for (const std::string& p : problems) {
     std::printf("  %s\n", p.c_str());
   }

@@ -200,4 +200,48 @@ CommandSequence parseCommandsCsv(const std::string& text) {
   return seq;
 }
 
+TrajectoryRows parseTrajectoryCsv(const std::string& text, const std::string& source) {
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line) || line != "t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz") {
+    throw InvalidInput(source, "line 1: expected the header t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz");
+  }
+  TrajectoryRows rows;
+  for (int lineNo = 2; std::getline(in, line); ++lineNo) {
+    if (line.empty())
+      continue;
+    const std::string where = "line " + std::to_string(lineNo) + ": ";
+    double v[14];
+    const char* s = line.c_str();
+    for (int i = 0; i < 14; ++i) {
+      char* end = nullptr;
+      v[i] = std::strtod(s, &end);
+      const char expected = i < 13 ? ',' : '\0';
+      if (end == s || !std::isfinite(v[i]) || *end != expected) {
+        throw InvalidInput(source, where + "expected 14 comma-separated finite numbers");
+      }
+      s = end + 1;
+    }
+    if (!rows.t.empty() && v[0] <= rows.t.back()) {
+      throw InvalidInput(source, where + "times must increase");
+    }
+    const Eigen::Quaterniond q(v[7], v[8], v[9], v[10]);
+    if (!(std::abs(q.norm() - 1.0) <= 1e-6)) {
+      throw InvalidInput(source,
+                         where + "the quaternion (qw, qx, qy, qz) is not a unit quaternion");
+    }
+    State x;
+    x.x = Eigen::Vector3d(v[1], v[2], v[3]);
+    x.v = Eigen::Vector3d(v[4], v[5], v[6]);
+    x.R = q.normalized().toRotationMatrix();
+    x.w = Eigen::Vector3d(v[11], v[12], v[13]);
+    rows.t.push_back(v[0]);
+    rows.states.push_back(x);
+  }
+  if (rows.t.empty()) {
+    throw InvalidInput(source, "has no data row");
+  }
+  return rows;
+}
+
 }  // namespace cubeplan::planner

@@ -54,4 +54,16 @@ struct CommandSequence {
 /// the line number on malformed input.
 CommandSequence parseCommandsCsv(const std::string& text);
 
+/// The rows of a trajectory.csv read back: times and full states.
+struct TrajectoryRows {
+  std::vector<double> t;
+  std::vector<State> states;
+};
+/// Parses the text written by trajectoryCsv(): the header
+/// t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz and rows of exactly 14 finite numbers, times
+/// increasing, unit quaternions (|‖q‖ − 1| ≤ 1e-6; the file holds them to 1e-16). Throws
+/// InvalidInput(source, "line N: …") on anything else, and for a file without data rows.
+TrajectoryRows parseTrajectoryCsv(const std::string& text,
+                                  const std::string& source = "trajectory.csv");
+
 }  // namespace cubeplan::planner

@@ -101,6 +101,44 @@ TEST(Export, MalformedCommandFilesNameTheLine) {
   EXPECT_THROW(cp::parseCommandsCsv("time,a\n"), cp::InvalidInput);
 }
 
+TEST(Export, TrajectoryCsvReadsBackExactly) {
+  const Example e = example(cp::ThrusterLayout::acsPlusZ());
+  const std::string traj = cp::trajectoryCsv(*e.gen, e.motion, 10.0);
+  const auto tr = rows(traj);
+  const cp::TrajectoryRows back = cp::parseTrajectoryCsv(traj);
+  ASSERT_EQ(back.t.size(), tr.size());
+  for (std::size_t k = 0; k < tr.size(); k += 100) {
+    EXPECT_EQ(back.t[k], tr[k][0]);
+    EXPECT_EQ(back.states[k].x, Vector3d(tr[k][1], tr[k][2], tr[k][3]));
+    EXPECT_EQ(back.states[k].w, Vector3d(tr[k][11], tr[k][12], tr[k][13]));
+    const Eigen::Matrix3d R =
+        cp::so3::fromQuaternion(Eigen::Quaterniond(tr[k][7], tr[k][8], tr[k][9], tr[k][10]));
+    EXPECT_LT((back.states[k].R - R).norm(), 1e-15);
+  }
+}
+
+TEST(Export, MalformedTrajectoryFilesNameTheLine) {
+  const std::string header = "t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz\n";
+  const std::string good = "0,1,2,3,0,0,0,1,0,0,0,0,0,0\n";
+  const auto expectLine = [](const std::string& text, const std::string& fragment) {
+    try {
+      (void)cp::parseTrajectoryCsv(text, "dir/trajectory.csv");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const cp::InvalidInput& e) {
+      EXPECT_EQ(e.field(), "dir/trajectory.csv");
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  EXPECT_NO_THROW((void)cp::parseTrajectoryCsv(header + good));
+  expectLine("t,x\n" + good, "line 1");
+  expectLine(header, "no data row");
+  expectLine(header + good + "1,2,3\n", "line 3: expected 14");
+  expectLine(header + good + good, "line 3: times must increase");
+  expectLine(header + "0,1,2,3,0,0,0,1,0,0,0,0,0,0,7\n", "line 2: expected 14");
+  expectLine(header + "0,nan,2,3,0,0,0,1,0,0,0,0,0,0\n", "line 2: expected 14");
+  expectLine(header + "0,1,2,3,0,0,0,0,0,0,0,0,0,0\n", "line 2: the quaternion");
+}
+
 TEST(Export, PwmOnTimesCarryTheImpulseWithinOneMinimumBit) {
   // A VACCO-like valve set driven by a smooth plan (T10 here: ten one-way thrusters).
   const cp::ThrusterLayout layout = cp::ThrusterLayout::t10();
