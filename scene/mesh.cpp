@@ -128,27 +128,40 @@ MeshTopology analyzeTopology(const TriangleMesh& mesh) {
   return topo;
 }
 
-MeshImport importMesh(const std::string& path, double scale) {
-  if (!std::isfinite(scale) || !(scale > 0.0)) {
-    throw MeshError(path, "scale must be finite and positive, got " + show(scale));
-  }
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) {
-    throw MeshError(path, "file not found");
-  }
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw MeshError(path, "not a regular file");
-  }
+namespace {
 
-  Assimp::Importer importer;
-  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                         aiProcess_PreTransformVertices | aiProcess_ValidateDataStructure;
-  const aiScene* scene = importer.ReadFile(path, flags);
+constexpr unsigned kImportFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                  aiProcess_PreTransformVertices | aiProcess_ValidateDataStructure;
+
+void checkScale(const std::string& name, double scale) {
+  if (!std::isfinite(scale) || !(scale > 0.0)) {
+    throw MeshError(name, "scale must be finite and positive, got " + show(scale));
+  }
+}
+
+void checkSize(const std::string& name, std::uintmax_t bytes, const MeshLimits& limits) {
+  if (bytes > limits.maxBytes) {
+    throw MeshError(name, "file is " + std::to_string(bytes) + " bytes; meshes above " +
+                              std::to_string(limits.maxBytes) + " bytes are refused");
+  }
+}
+
+/// What importMesh() and importMeshFromMemory() share once assimp has read the scene.
+MeshImport convertScene(const aiScene* scene, const Assimp::Importer& importer,
+                        const std::string& path, double scale, const MeshLimits& limits) {
   if (scene == nullptr) {
     throw MeshError(path, std::string("cannot read mesh: ") + importer.GetErrorString());
   }
   if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0U) {
     throw MeshError(path, "cannot read mesh: assimp reports an incomplete scene");
+  }
+  std::uint64_t faces = 0;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    faces += scene->mMeshes[m]->mNumFaces;
+  }
+  if (faces > limits.maxFaces) {
+    throw MeshError(path, std::to_string(faces) + " faces; meshes above " +
+                              std::to_string(limits.maxFaces) + " faces are refused");
   }
 
   // Merge all meshes, welding bit-identical positions across them.
@@ -239,6 +252,40 @@ MeshImport importMesh(const std::string& path, double scale) {
                            " edges shared by more than two triangles");
   }
   return out;
+}
+
+}  // namespace
+
+MeshImport importMesh(const std::string& path, double scale, const MeshLimits& limits) {
+  checkScale(path, scale);
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) {
+    throw MeshError(path, "file not found");
+  }
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw MeshError(path, "not a regular file");
+  }
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  if (ec) {
+    throw MeshError(path, "cannot read the file's size: " + ec.message());
+  }
+  checkSize(path, bytes, limits);
+  Assimp::Importer importer;
+  const aiScene* scene = importer.ReadFile(path, kImportFlags);
+  return convertScene(scene, importer, path, scale, limits);
+}
+
+MeshImport importMeshFromMemory(std::span<const std::uint8_t> bytes, const std::string& formatHint,
+                                const std::string& name, double scale, const MeshLimits& limits) {
+  checkScale(name, scale);
+  checkSize(name, bytes.size(), limits);
+  if (bytes.empty()) {
+    throw MeshError(name, "cannot read mesh: no data");
+  }
+  Assimp::Importer importer;
+  const aiScene* scene =
+      importer.ReadFileFromMemory(bytes.data(), bytes.size(), kImportFlags, formatHint.c_str());
+  return convertScene(scene, importer, name, scale, limits);
 }
 
 TriangleMesh makeBoxMesh(const Eigen::Vector3d& size) {

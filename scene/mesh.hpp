@@ -2,6 +2,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -53,6 +55,14 @@ struct MeshImport {
   Eigen::AlignedBox3d bounds;  ///< of the scaled vertices, m
 };
 
+/// Bounds on what importMesh() accepts, so that a hostile or mistaken file cannot exhaust
+/// the machine. The defaults: 512 MiB of file (an 8-million-facet binary STL is 400 MiB)
+/// and 10 million faces (collision checks against more are too slow to plan with).
+struct MeshLimits {
+  std::uintmax_t maxBytes = 512ull * 1024 * 1024;
+  std::uint64_t maxFaces = 10'000'000;
+};
+
 /// Reads any format assimp 5.2 understands (tested: OBJ, STL ASCII/binary, OFF, 3DS,
 /// PLY, glTF 2.0 .gltf/.glb) and returns one welded triangle mesh:
 /// - post-processing aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
@@ -68,8 +78,16 @@ struct MeshImport {
 ///   accepted (CollisionWorld treats an open mesh as a surface without inside).
 /// Throws MeshError (message "<path>: …") for: a missing file, a file assimp cannot read
 /// (assimp's error string is included), no triangles, only degenerate triangles,
-/// non-finite coordinates (also after scaling), and `scale` not finite and > 0.
-MeshImport importMesh(const std::string& path, double scale = 1.0);
+/// non-finite coordinates (also after scaling), `scale` not finite and > 0, and a file
+/// above limits.maxBytes or with more than limits.maxFaces faces.
+MeshImport importMesh(const std::string& path, double scale = 1.0, const MeshLimits& limits = {});
+
+/// The same from bytes in memory (a single-file format; `formatHint` is the extension
+/// without the dot, e.g. "stl", "obj", "glb"), converted by the same code as importMesh().
+/// Messages start with `name`.
+MeshImport importMeshFromMemory(std::span<const std::uint8_t> bytes, const std::string& formatHint,
+                                const std::string& name, double scale = 1.0,
+                                const MeshLimits& limits = {});
 
 /// Axis-aligned box centred at the origin with full extents `size` (all > 0, finite):
 /// 8 vertices, 12 outward-facing triangles. Throws planner::InvalidInput otherwise.

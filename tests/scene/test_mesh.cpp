@@ -39,6 +39,17 @@ double signedVolume(const TriangleMesh& m) {
   return v / 6.0;
 }
 
+void expectMeshErrorWith(const std::string& path, const cubeplan::scene::MeshLimits& limits,
+                         const std::string& fragment) {
+  try {
+    (void)importMesh(path, 1.0, limits);
+    ADD_FAILURE() << "no exception for " << path;
+  } catch (const MeshError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(path + ": ", 0), 0U) << e.what();
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
+
 bool hasWarningContaining(const MeshImport& r, const std::string& text) {
   for (const auto& w : r.warnings) {
     if (w.find(text) != std::string::npos) {
@@ -232,6 +243,51 @@ TEST(ImportMesh, MissingFileAndBadScale) {
   }
   // Overflow to infinity after scaling is caught as a non-finite coordinate.
   expectMeshError(data("bunny.obj"), "non-finite vertex coordinate", 1e308);
+}
+
+TEST(ImportMesh, FromMemoryIsTheSameAsFromTheFile) {
+  for (const auto& [file, format] :
+       {std::pair{"bunny.obj", "obj"}, std::pair{"fels.3ds", "3ds"}, std::pair{"eight.off", "off"},
+        std::pair{"sphereWithHole.stl", "stl"}, std::pair{"Spider_binary.stl", "stl"}}) {
+    std::ifstream in(data(file), std::ios::binary);
+    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                          std::istreambuf_iterator<char>());
+    const MeshImport a = importMesh(data(file), 2.0);
+    const MeshImport b = cubeplan::scene::importMeshFromMemory(bytes, format, file, 2.0);
+    EXPECT_EQ(a.mesh.vertices, b.mesh.vertices) << file;
+    EXPECT_EQ(a.mesh.triangles, b.mesh.triangles) << file;
+    EXPECT_EQ(a.warnings, b.warnings) << file;
+  }
+  std::ifstream in(data("Spider_binary_truncated.stl"), std::ios::binary);
+  const std::vector<std::uint8_t> cut((std::istreambuf_iterator<char>(in)),
+                                      std::istreambuf_iterator<char>());
+  try {
+    (void)cubeplan::scene::importMeshFromMemory(cut, "stl", "upload.stl");
+    ADD_FAILURE() << "truncated STL accepted";
+  } catch (const MeshError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("upload.stl: cannot read mesh: ", 0), 0U) << e.what();
+  }
+}
+
+TEST(ImportMesh, FilesAboveTheLimitsAreRefused) {
+  // The shipped limits at a scale a test can reach: the bunny (3674 triangles, 110 kB).
+  cubeplan::scene::MeshLimits faces;
+  faces.maxFaces = 3000;
+  try {
+    (void)importMesh(data("bunny.obj"), 1.0, faces);
+    ADD_FAILURE() << "accepted";
+  } catch (const MeshError& e) {
+    EXPECT_NE(std::string(e.what()).find("3674 faces; meshes above 3000 faces are refused"),
+              std::string::npos)
+        << e.what();
+  }
+  cubeplan::scene::MeshLimits bytes;
+  bytes.maxBytes = 100'000;
+  expectMeshErrorWith(data("bunny.obj"), bytes, "bytes; meshes above 100000 bytes are refused");
+  const cubeplan::scene::MeshLimits defaults;
+  EXPECT_EQ(defaults.maxBytes, 512ull * 1024 * 1024);
+  EXPECT_EQ(defaults.maxFaces, 10'000'000u);
+  EXPECT_NO_THROW((void)importMesh(data("bunny.obj")));
 }
 
 TEST(ImportMesh, UnknownFormatIsRejected) {
