@@ -15,6 +15,10 @@ add_executable(cubeplan-cli cli_main.cpp)
 target_link_libraries(cubeplan-cli PRIVATE cubeplan_app_commands cubeplan_warnings)
 target_compile_definitions(cubeplan-cli PRIVATE CUBEPLAN_VERSION="${PROJECT_VERSION}")
 
+# Imports one mesh file in a process of its own for the desktop application.
+add_executable(cubeplan-mesh-import mesh_import_main.cpp)
+target_link_libraries(cubeplan-mesh-import PRIVATE cubeplan::scene cubeplan_warnings)
+
 # The desktop application: app/gui (main window, settings) over the widgets rooms.
 file(GLOB CUBEPLAN_GUI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gui/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/gui/*.hpp ${CMAKE_CURRENT_SOURCE_DIR}/gui/*.qrc)
@@ -33,6 +37,7 @@ if(CUBEPLAN_GUI_SOURCES)
   # --headless runs the command line's plan code path (cubeplan::app::runPlan).
   add_executable(cubeplan gui/main.cpp)
   target_link_libraries(cubeplan PRIVATE cubeplan_gui cubeplan_warnings)
+  add_dependencies(cubeplan cubeplan-mesh-import)
   target_compile_definitions(cubeplan_gui PUBLIC CUBEPLAN_VERSION="${PROJECT_VERSION}")
 endif()
 

@@ -1,11 +1,11 @@
 # Installation layout (GNUInstallDirs) and the Debian package (CPack DEB).
-#   bin/cubeplan, bin/cubeplan-cli
+#   bin/cubeplan, bin/cubeplan-cli, bin/cubeplan-mesh-import, bin/cubeplan-testbed-sim
 #   share/cubeplan/resources/{scenarios,meshes,icons}  (found by scene::resourceDirectory())
 #   share/applications/cubeplan.desktop, share/icons/hicolor/<size>/apps/cubeplan.png|svg
 #   share/doc/cubeplan/{README.md,LICENSE,docs/*.md}
 include(GNUInstallDirs)
 
-foreach(target cubeplan cubeplan-cli)
+foreach(target cubeplan cubeplan-cli cubeplan-mesh-import cubeplan-testbed-sim)
   if(TARGET ${target})
     install(TARGETS ${target} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT applications)
   endif()

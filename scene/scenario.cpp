@@ -26,6 +26,7 @@
 #include "scene/atomic_file.hpp"
 #include "scene/collision_world.hpp"
 #include "scene/mesh.hpp"
+#include "scene/mesh_repository.hpp"
 
 namespace cubeplan::scene {
 
@@ -1499,18 +1500,18 @@ CollisionWorld buildCollisionWorld(const Scenario& s, std::vector<std::string>* 
           break;
         case ObstacleSpec::Shape::Mesh: {
           const std::string file = o.meshResolved.empty() ? o.mesh : o.meshResolved;
-          MeshImport imported;
+          std::shared_ptr<const MeshImport> imported;
           try {
-            imported = importMesh(file, o.scale);
+            imported = MeshRepository::global().get(file, o.scale);
           } catch (const MeshError& e) {
             fail(c, path + ".mesh", e.what());
           }
           if (warnings) {
-            for (const std::string& w : imported.warnings) {
+            for (const std::string& w : imported->warnings) {
               warnings->push_back(path + ".mesh: " + w);
             }
           }
-          world.addMesh(o.name, imported.mesh, o.position, R);
+          world.addMesh(o.name, imported->mesh, o.position, R);
           break;
         }
       }

@@ -16,6 +16,10 @@ endfunction()
 
 cubeplan_add_test_room(planner cubeplan::planner)
 cubeplan_add_test_room(scene cubeplan::scene)
+# The mesh repository's tests run the mesh-import worker program.
+add_dependencies(test_scene cubeplan-mesh-import)
+target_compile_definitions(test_scene PRIVATE
+                           CUBEPLAN_MESH_IMPORT="$<TARGET_FILE:cubeplan-mesh-import>")
 if(TARGET cubeplan_testbed)
   # The tests may call OpenCV directly to compare with its own results.
   cubeplan_add_test_room(testbed cubeplan::testbed opencv_core opencv_imgproc opencv_imgcodecs

@@ -5,6 +5,7 @@
 #include <QMessageBox>
 #include <QSurfaceFormat>
 #include <QTimer>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -17,12 +18,17 @@
 #include "planner/errors.hpp"
 #include "scene/atomic_file.hpp"
 #include "scene/mesh.hpp"
+#include "scene/mesh_repository.hpp"
 #include "scene/scenario.hpp"
 #include "widgets/view/scene_view.hpp"
 
 namespace {
 
-using namespace cubeplan::app;  // exit codes, in this translation unit only
+using namespace cubeplan::app;
+
+// How long one mesh file may take to import (a 10-million-face mesh takes about a minute).
+constexpr std::chrono::milliseconds kMeshImportTimeout{
+    120'000};  // exit codes, in this translation unit only
 
 const char* kUsage = R"(usage: cubeplan [SCENARIO]
        cubeplan --headless SCENARIO --out DIR [--samples N] [--iterations N] [--seed S]
@@ -249,6 +255,25 @@ int main(int argc, char** argv) {
   }
   if (!parse(left, remaining, false)) {
     return kExitUsage;
+  }
+
+  // Mesh files are imported by cubeplan-mesh-import, a program of their own next to this
+  // one: a file that crashes or hangs the importer ends that process, not the window and
+  // the user's scene (scene::importMeshInChildProcess).
+  const std::string worker =
+      (std::filesystem::path(QCoreApplication::applicationDirPath().toStdString()) /
+       "cubeplan-mesh-import")
+          .string();
+  if (std::filesystem::exists(worker)) {
+    cubeplan::scene::MeshRepository::global().setImporter(
+        [worker](const std::string& path, double scale) {
+          return cubeplan::scene::importMeshInChildProcess(worker, path, scale, kMeshImportTimeout);
+        });
+  } else {
+    std::fprintf(stderr,
+                 "cubeplan: %s is missing; meshes are imported in this process (a bad mesh "
+                 "file can then crash the application)\n",
+                 worker.c_str());
   }
 
   cubeplan::app::MainWindow window;

@@ -22,6 +22,7 @@
 
 #include "planner/errors.hpp"
 #include "scene/mesh.hpp"
+#include "scene/mesh_repository.hpp"
 #include "widgets/editor/mission_document.hpp"
 #include "widgets/editor/pose_fields.hpp"
 
@@ -81,7 +82,7 @@ MeshPreview previewMesh(const QString& path) {
   MeshPreview p;
   p.path = path;
   try {
-    const scene::MeshImport m = scene::importMesh(path.toStdString(), 1.0);
+    const scene::MeshImport& m = *scene::MeshRepository::global().get(path.toStdString(), 1.0);
     p.ok = true;
     p.vertices = static_cast<int>(m.mesh.vertices.size());
     p.triangles = static_cast<int>(m.mesh.triangles.size());

@@ -8,6 +8,8 @@
 #include <unordered_map>
 #include <utility>
 
+#include "scene/mesh_repository.hpp"
+
 namespace cubeplan::widgets {
 
 namespace {
@@ -155,7 +157,7 @@ ObstacleOutline obstacleOutline(const scene::ObstacleSpec& o, int horizontal, in
       out.section = true;
       scene::TriangleMesh mesh;
       try {
-        mesh = scene::importMesh(o.meshResolved, o.scale).mesh;
+        mesh = scene::MeshRepository::global().get(o.meshResolved, o.scale)->mesh;
       } catch (const std::exception& e) {  // MeshError, or InvalidInput for the scale
         out.problem = e.what();
         return out;

@@ -1,7 +1,10 @@
 #include "widgets/view/mesh_cache.hpp"
 
 #include <filesystem>
+#include <memory>
 #include <system_error>
+
+#include "scene/mesh_repository.hpp"
 
 namespace cubeplan::widgets {
 
@@ -23,10 +26,12 @@ const MeshCache::Entry& MeshCache::get(const std::string& path, double scale) {
     }
   }
   ++imports_;
-  const scene::MeshImport imported = scene::importMesh(path, scale);  // throws MeshError
+  // Throws MeshError.
+  const std::shared_ptr<const scene::MeshImport> imported =
+      scene::MeshRepository::global().get(path, scale);
   Entry entry;
-  entry.mesh = makeMesh(imported.mesh);
-  entry.warnings = imported.warnings;
+  entry.mesh = makeMesh(imported->mesh);
+  entry.warnings = imported->warnings;
   entries_.emplace_front(std::move(key), std::move(entry));
   while (entries_.size() > capacity_) {
     entries_.pop_back();

@@ -22,7 +22,7 @@ class MeshCache {
     std::vector<std::string> warnings;  ///< the importer's notes, e.g. an open mesh
   };
 
-  /// The mesh of `path` at `scale`, imported with scene::importMesh on first use.
+  /// The mesh of `path` at `scale`, from scene::MeshRepository::global() on first use.
   /// Throws scene::MeshError (missing, unreadable or unusable file); failures are not
   /// cached, so a file fixed on disk is read again on the next call.
   const Entry& get(const std::string& path, double scale);
