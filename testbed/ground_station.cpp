@@ -354,6 +354,10 @@ struct GroundStation::Impl {
           sourceStartUs = nowUs();
           nextCommandUs = sourceStartUs;
           setStreaming(true, false);
+          {
+            std::lock_guard lock(mutex);
+            status.streamStartUs = sourceStartUs;
+          }
           break;
         case Op::StopFlying:
           if (source) {

@@ -90,6 +90,9 @@ struct GroundStatus {
   bool streaming = false;  ///< a command source is being flown
   bool finished = false;   ///< the last source ran to its end
   double streamTime = 0;   ///< s into the current source
+  /// Ground µs (the clock of TelemetryRow::groundUs) at which the current or last source
+  /// began: a STATE received at groundUs is (groundUs − streamStartUs)·1e-6 s into it.
+  std::uint64_t streamStartUs = 0;
   std::optional<Ack> lastAck;
   std::uint64_t acksRejected = 0;  ///< ACKs with a non-zero result
   std::string lastError;           ///< e.g. "ARM rejected: wrong mode"

@@ -34,6 +34,8 @@ struct ScenePalette {
   static constexpr QColor selection{255, 123, 28};         ///< selected start / goal ghost
   static constexpr QColor selectedObstacle{218, 129, 71};  ///< obstacle tinted by selection
   static constexpr QColor handleActive{255, 230, 80};      ///< hovered / dragged handle
+  static constexpr QColor linkVehicle{40, 214, 196};       ///< the vehicle flown over the link
+  static constexpr QColor linkGhost{236, 240, 246};        ///< the plan at the link's stream time
   static constexpr QColor text{228, 232, 238};
   static constexpr QColor warning{255, 110, 96};
 

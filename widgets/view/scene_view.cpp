@@ -519,6 +519,34 @@ Eigen::Isometry3d SceneView::vehiclePose() const {
   return pose;
 }
 
+void SceneView::setLinkVehicle(std::optional<LinkVehicle> vehicle) {
+  linkVehicle_ = vehicle;
+  update();
+}
+
+Eigen::Isometry3d SceneView::linkVehiclePose(const LinkVehicle& v) const {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = Eigen::AngleAxisd(v.theta, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(v.x, v.y, scenario_.start.x.z());
+  return pose;
+}
+
+void SceneView::setLinkGhostTime(std::optional<double> t) {
+  linkGhostTime_ = t && std::isfinite(*t) ? t : std::nullopt;
+  update();
+}
+
+std::optional<Eigen::Isometry3d> SceneView::linkGhostPose() const {
+  if (!linkGhostTime_ || !hasPlan_) {
+    return std::nullopt;
+  }
+  const planner::State s = stateAt(std::clamp(*linkGhostTime_, planStartTime(), planEndTime()));
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = s.R;
+  pose.translation() = s.x;
+  return pose;
+}
+
 Eigen::VectorXd SceneView::thrusterCommands() const {
   const int k = commandColumn(playbackTime_);
   if (k < 0 || !planLayout_) {
@@ -1120,6 +1148,27 @@ DrawList SceneView::buildDrawList(QSize viewport) const {
     }
   }
 
+  // The vehicle flown over the link (solid, link colour) and the plan's ghost at the
+  // link's stream time (translucent), each with its body axes.
+  if (linkVehicle_) {
+    const Eigen::Isometry3d lp = linkVehiclePose(*linkVehicle_);
+    mesh(d.opaque, cube_, modelMatrix(lp.translation(), lp.linear(), size),
+         rgba(ScenePalette::linkVehicle), Shading::Lit);
+    for (int k = 0; k < 3; ++k) {
+      arrow(d.opaque, lp.translation(), lp.linear().col(k), 0.5 * size[k] + 0.45 * dim, 0.02 * dim,
+            axisColour[k]);
+    }
+  }
+  if (const auto gp = linkGhostPose()) {
+    mesh(d.translucent, cube_, modelMatrix(gp->translation(), gp->linear(), 1.02 * size),
+         rgba(ScenePalette::linkGhost, 0.35), Shading::Glass, true);
+    for (int k = 0; k < 3; ++k) {
+      lines->addSegment(gp->translation(),
+                        gp->translation() + (0.5 * size[k] + 0.35 * dim) * gp->linear().col(k),
+                        axisColour[k], 1.5f);
+    }
+  }
+
   // Start and goal: axis triads and translucent ghosts.
   auto triad = [&](const Eigen::Vector3d& at, const Eigen::Matrix3d& att) {
     for (int k = 0; k < 3; ++k) {
@@ -1404,6 +1453,12 @@ void SceneView::paintOverlay(QPainter& painter, QSize viewport) const {
   entries.push_back(
       {ScenePalette::vehicle, hasPlan_ ? QStringLiteral("vehicle at t, body axes")
                                        : QStringLiteral("vehicle at the start, body axes")});
+  if (linkVehicle_) {
+    entries.push_back({ScenePalette::linkVehicle, QStringLiteral("vehicle over the link (STATE)")});
+  }
+  if (linkGhostPose()) {
+    entries.push_back({ScenePalette::linkGhost, QStringLiteral("plan at the link's stream time")});
+  }
   if (!scenario_.obstacles.empty()) {
     entries.push_back(
         {ScenePalette::obstacle, QStringLiteral("obstacles (%1)").arg(scenario_.obstacles.size())});

@@ -129,6 +129,25 @@ class SceneView : public QOpenGLWidget {
   /// drawn at full length; the legend states it.
   double plumeGain() const { return plumeGain_; }
 
+  /// The vehicle flown over the testbed link (widgets/testbed/testbed_dock): its pose on
+  /// the table plane as its STATE reports it (x, y in m, θ in rad about z; drawn at the
+  /// height of the scenario's start, R = R_z(θ)), a solid box in the link colour with its
+  /// body axes. nullopt hides it.
+  struct LinkVehicle {
+    double x = 0, y = 0, theta = 0;
+  };
+  void setLinkVehicle(std::optional<LinkVehicle> vehicle);
+  const std::optional<LinkVehicle>& linkVehicle() const { return linkVehicle_; }
+  /// The pose setLinkVehicle draws for `v` (frame coordinates).
+  Eigen::Isometry3d linkVehiclePose(const LinkVehicle& v) const;
+  /// The plan's ghost at the link's stream time (s on the plan's clock, clamped to the
+  /// plan), drawn as a translucent box with its own legend entry beside the live vehicle;
+  /// nullopt (or no plan) hides it. Independent of the playback time.
+  void setLinkGhostTime(std::optional<double> t);
+  std::optional<double> linkGhostTime() const { return linkGhostTime_; }
+  /// The ghost's pose (the plan at linkGhostTime()); nullopt when it is hidden.
+  std::optional<Eigen::Isometry3d> linkGhostPose() const;
+
   void setSelection(ObjectRef ref);
   ObjectRef selection() const { return selection_; }
   /// Frame length of the 3-D handle's arrows on the selection (they keep a constant size
@@ -234,6 +253,9 @@ class SceneView : public QOpenGLWidget {
   void rebuildPathLines();
   double plumeGain_ = 1.0;
   double playbackTime_ = 0.0;
+
+  std::optional<LinkVehicle> linkVehicle_;
+  std::optional<double> linkGhostTime_;
 
   std::shared_ptr<const planner::IterationPaths> iteration_;
   std::shared_ptr<const LineData> iterationLines_;

@@ -3,3 +3,7 @@ if(TARGET cubeplan_widgets_testbed)
   cubeplan_add_qt_test(testbed_calibration_panel SOURCES test_calibration_panel.cpp
                        LIBS cubeplan_widgets_testbed)
 endif()
+# The Testbed dock against an in-process vehicle server on 127.0.0.1 (offscreen).
+if(TARGET cubeplan_widgets_testbed)
+  cubeplan_add_qt_test(testbed_dock SOURCES test_testbed_dock.cpp LIBS cubeplan_widgets_testbed)
+endif()
