@@ -55,6 +55,7 @@
 #include "widgets/planning/results_panel.hpp"
 #include "widgets/plots/chart_render.hpp"
 #include "widgets/testbed/calibration_panel.hpp"
+#include "widgets/testbed/testbed_dock.hpp"
 #include "widgets/view/scene_view.hpp"
 
 namespace cubeplan::app {
@@ -377,6 +378,40 @@ void MainWindow::createMenus() {
     panel->activateWindow();
   });
 
+  // The Testbed dock (live monitoring over the vehicle link), made on first use.
+  QAction* showDock = testbed->addAction(tr("Show Testbed &Dock"));
+  showDock->setObjectName("actionShowTestbedDock");
+  showDock->setStatusTip(
+      tr("Connect to a vehicle or cubeplan-testbed-sim, fly the plan and watch "
+         "it (ESTOP: Space while connected)"));
+  connect(showDock, &QAction::triggered, this, [this] {
+    auto* dock = findChild<QDockWidget*>("testbedDock");
+    if (!dock) {
+      auto* panel = new widgets::TestbedDock;
+      panel->setObjectName("testbedPanel");
+      dock = new QDockWidget(tr("Testbed"), this);
+      dock->setObjectName("testbedDock");
+      dock->setWidget(panel);
+      addDockWidget(Qt::RightDockWidgetArea, dock);
+      viewMenu_->addAction(dock->toggleViewAction());
+      connect(panel, &widgets::TestbedDock::linkVehicleChanged, view_,
+              [this](bool present, double x, double y, double theta) {
+                view_->setLinkVehicle(
+                    present ? std::optional(widgets::SceneView::LinkVehicle{x, y, theta})
+                            : std::nullopt);
+              });
+      connect(panel, &widgets::TestbedDock::ghostTimeChanged, view_,
+              [this](bool present, double t) {
+                view_->setLinkGhostTime(present ? std::optional(t) : std::nullopt);
+              });
+      connect(panel, &widgets::TestbedDock::message, this,
+              [this](const QString& text) { statusBar()->showMessage(text, 8000); });
+      updateTestbedPlan();
+    }
+    dock->show();
+    dock->raise();
+  });
+
   QMenu* help = menuBar()->addMenu(tr("&Help"));
   help->addAction(aboutAction_);
 
@@ -671,6 +706,18 @@ void MainWindow::updateActions() {
   exportPlotsAction_->setEnabled(hasExportablePlan());
   exportCommandsAction_->setEnabled(hasExportablePlan());
   exportTrajectoryAction_->setEnabled(hasExportablePlan());
+  updateTestbedPlan();
+}
+
+void MainWindow::updateTestbedPlan() {
+  // The Testbed dock flies the current plan: feasible and made for the scene shown.
+  if (auto* panel = findChild<widgets::TestbedDock*>("testbedPanel")) {
+    const bool current = hasExportablePlan() && !view_->planStale();
+    const auto plan = current ? result_->plan.timeline : nullptr;
+    if (plan != panel->plan()) {
+      panel->setPlan(plan);
+    }
+  }
 }
 
 void MainWindow::showError(const QString& title, const QString& text) {

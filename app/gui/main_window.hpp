@@ -142,6 +142,8 @@ class MainWindow : public QMainWindow {
   void fillRecentMenu();
   void updateTitle();
   void updateActions();
+  /// Hands the current plan (or none) to the Testbed dock when it exists.
+  void updateTestbedPlan();
   void planFinished(std::shared_ptr<const widgets::PlanResult> result);
   void forgetPlan();
   void updatePlanStale();

@@ -39,6 +39,7 @@
 #include "widgets/planning/planner_runner.hpp"
 #include "widgets/planning/playback_bar.hpp"
 #include "widgets/planning/results_panel.hpp"
+#include "widgets/testbed/testbed_dock.hpp"
 #include "widgets/view/scene_view.hpp"
 
 using namespace cubeplan;
@@ -152,6 +153,12 @@ void TestMainWindow::opensWithDocksAndMenus() {
   action(&w, "actionCameraCalibration")->trigger();
   auto* calibration = w.findChild<QWidget*>("calibrationPanel");
   QVERIFY(calibration != nullptr && calibration->isWindow() && calibration->isVisible());
+  // Testbed > Show Testbed Dock docks the live-monitoring panel (no plan to fly yet).
+  action(&w, "actionShowTestbedDock")->trigger();
+  auto* testbedDock = w.findChild<QDockWidget*>("testbedDock");
+  QVERIFY(testbedDock != nullptr && testbedDock->isVisible());
+  auto* testbedPanel = w.findChild<widgets::TestbedDock*>("testbedPanel");
+  QVERIFY(testbedPanel != nullptr && !testbedPanel->plan());
 }
 
 void TestMainWindow::examplesViaTheMenu() {

@@ -572,6 +572,55 @@ class TestSceneView : public QObject {
     QVERIFY2(countAll(image, ScenePalette::plume) > 40, "plume pixels");
   }
 
+  // The vehicle flown over the testbed link at its STATE pose (x, y, θ on the plane of
+  // the start), and the plan's ghost at the link's stream time, both drawn at once.
+  void linkVehicleAndGhostAreDrawnTogether() {
+    SceneView view;
+    view.resize(640, 480);
+    const scene::Scenario s = reference();
+    view.setScenario(s);
+    const QuickPlan& q = quickPlan();
+    view.setPlan(q.plan.trajectory, q.layout);
+    QVERIFY(!view.linkVehicle() && !view.linkGhostPose());
+    const QImage before = view.renderImage(view.size());
+    QCOMPARE(countAll(before, ScenePalette::linkVehicle), 0);
+    // On a point of the path nothing hides, away from the start, the goal and the
+    // playback vehicle (at the end), turned 30° about z.
+    const auto& path = q.plan.trajectory.points;
+    Eigen::Vector3d mid = s.start.x;
+    const double far = 0.2 * (s.goal.position - s.start.x).norm();
+    for (std::size_t i = path.size() / 8; i < path.size(); ++i) {
+      const Eigen::Vector3d p(path[i].state.x.x(), path[i].state.x.y(), s.start.x.z());
+      if (view.objectAt(view.project(p)).kind == ObjectRef::None && (p - s.start.x).norm() > far &&
+          (p - s.goal.position).norm() > far && (p - path.back().state.x).norm() > far) {
+        mid = p;
+        break;
+      }
+    }
+    QVERIFY(mid != s.start.x);
+    view.setLinkVehicle(SceneView::LinkVehicle{mid.x(), mid.y(), 30 * kDeg});
+    const Eigen::Isometry3d pose = view.linkVehiclePose(*view.linkVehicle());
+    QVERIFY((pose.translation() - Eigen::Vector3d(mid.x(), mid.y(), s.start.x.z())).norm() < 1e-12);
+    QVERIFY(std::abs(std::atan2(pose.linear()(1, 0), pose.linear()(0, 0)) - 30 * kDeg) < 1e-12);
+    // The ghost at a stream time is the plan's pose then, whatever the playback time.
+    const auto& pts = q.plan.trajectory.points;
+    const std::size_t k = pts.size() / 4;
+    view.setPlaybackTime(pts.back().t);
+    view.setLinkGhostTime(pts[k].t);
+    QVERIFY(view.linkGhostPose());
+    QVERIFY((view.linkGhostPose()->translation() - pts[k].state.x).norm() < 1e-9);
+    const QImage image = view.renderImage(view.size());
+    savePng(image, "cubeplan-view-link.png");
+    QVERIFY2(countNear(image, view.project(pose.translation()), 3, ScenePalette::linkVehicle) >= 20,
+             "link vehicle colour where it projects");
+    // The playback vehicle is still drawn (at the end of the plan).
+    QVERIFY(countAll(image, ScenePalette::vehicle) > 20);
+    view.setLinkVehicle(std::nullopt);
+    view.setLinkGhostTime(std::nullopt);
+    QVERIFY(!view.linkGhostPose());
+    QCOMPARE(countAll(view.renderImage(view.size()), ScenePalette::linkVehicle), 0);
+  }
+
   void selectionIsHighlighted() {
     SceneView view;
     view.resize(900, 600);
