@@ -79,8 +79,11 @@ Commands:
             vehicle or cubeplan-testbed-sim: connect (3 s timeout), ARM, stream the
             commands at their rate with a 10 Hz heartbeat, DISARM at the end. Writes
             OUT (default DIR/flight)/link.log (every frame, replayable),
-            telemetry.csv and summary.json (final error against plan.json's goal,
-            watchdog trips, CRC errors, rejected frames, round trip). --key: the
+            telemetry.csv, tracking.csv (t, plan x/y/theta, flown x/y/theta,
+            position and attitude error against DIR/trajectory.csv at the same
+            stream time) and summary.json (final error against plan.json's goal,
+            max and RMS tracking error, watchdog trips, CRC errors, rejected
+            frames, round trip). --key: the
             pre-shared HMAC key; --lockstep: the simulator runs with --lockstep.
             Exit 4 when the link is lost, a command is rejected, the watchdog trips
             or the vehicle ends outside the goal tolerances.

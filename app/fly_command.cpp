@@ -3,6 +3,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <csignal>
@@ -76,6 +78,60 @@ std::optional<Goal> readGoal(const std::filesystem::path& dir) {
 
 double wrapAngle(double a) {
   return std::remainder(a, 2.0 * std::numbers::pi);
+}
+
+// trajectory.csv's planar pose (x, y, θ) against time, for the tracking error.
+struct PlanTrack {
+  std::vector<double> t, x, y, theta;  // θ unwrapped, so it interpolates across ±π
+  bool empty() const { return t.size() < 2; }
+  // Linear between rows, clamped to the ends.
+  std::array<double, 3> at(double time) const {
+    const auto it = std::upper_bound(t.begin(), t.end(), time);
+    const std::size_t k = std::min(
+        t.size() - 2, static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - t.begin()) - 1)));
+    const double a = std::clamp((time - t[k]) / (t[k + 1] - t[k]), 0.0, 1.0);
+    return {x[k] + a * (x[k + 1] - x[k]), y[k] + a * (y[k + 1] - y[k]),
+            theta[k] + a * (theta[k + 1] - theta[k])};
+  }
+};
+
+PlanTrack readPlanTrack(const std::filesystem::path& path) {
+  PlanTrack track;
+  if (!std::filesystem::exists(path)) {
+    return track;
+  }
+  std::istringstream in(readFile(path));
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("t,x,y,z,vx,vy,vz,qw,qx,qy,qz", 0) != 0) {
+    throw planner::InvalidInput(path.string(), "line 1: expected t,x,y,z,vx,vy,vz,qw,qx,qy,qz,…");
+  }
+  int lineNo = 1;
+  while (std::getline(in, line)) {
+    ++lineNo;
+    if (line.empty()) {
+      continue;
+    }
+    double v[11];
+    const char* p = line.c_str();
+    for (double& value : v) {
+      char* end = nullptr;
+      value = std::strtod(p, &end);
+      if (end == p || !std::isfinite(value)) {
+        throw planner::InvalidInput(path.string(),
+                                    "line " + std::to_string(lineNo) + ": expected numbers");
+      }
+      p = *end == ',' ? end + 1 : end;
+    }
+    const double yaw =
+        std::atan2(2.0 * (v[7] * v[10] + v[8] * v[9]), 1.0 - 2.0 * (v[9] * v[9] + v[10] * v[10]));
+    const double unwrapped =
+        track.theta.empty() ? yaw : track.theta.back() + wrapAngle(yaw - track.theta.back());
+    track.t.push_back(v[0]);
+    track.x.push_back(v[1]);
+    track.y.push_back(v[2]);
+    track.theta.push_back(unwrapped);
+  }
+  return track;
 }
 
 std::string fmt(const char* f, double v) {
@@ -250,18 +306,71 @@ int runTestbedFly(const FlyOptions& o) {
   }
   scene::writeFileAtomically((out / "telemetry.csv").string(), csv.str());
 
-  const lk::State last = s.latest.value_or(first);
-  const std::uint32_t trips = last.watchdogTrips - first.watchdogTrips;
+  // tracking.csv: the flown pose against the plan's at the same stream time (the STATE's
+  // ground reception time from the moment streaming began), over the plan's duration.
+  const PlanTrack track = readPlanTrack(dir / "trajectory.csv");
+  double maxPos = 0, sumPos2 = 0, maxAtt = 0, sumAtt2 = 0;
+  std::size_t tracked = 0;
+  if (!track.empty() && s.streamStartUs > 0) {
+    std::ostringstream tr;
+    tr << "t,plan_x,plan_y,plan_theta,x,y,theta,position_error,attitude_error_deg\n";
+    tr.precision(9);
+    const double end = track.t.back();
+    for (const auto& r : rows) {
+      if (r.vehicle != o.vehicle || r.groundUs < s.streamStartUs) {
+        continue;
+      }
+      const double t = 1e-6 * static_cast<double>(r.groundUs - s.streamStartUs);
+      if (t > end) {
+        continue;
+      }
+      const auto p = track.at(t);
+      const double dp = std::hypot(r.state.x - p[0], r.state.y - p[1]);
+      const double da = std::abs(wrapAngle(r.state.theta - p[2])) * 180 / std::numbers::pi;
+      tr << t << ',' << p[0] << ',' << p[1] << ',' << wrapAngle(p[2]) << ',' << r.state.x << ','
+         << r.state.y << ',' << r.state.theta << ',' << dp << ',' << da << '\n';
+      maxPos = std::max(maxPos, dp);
+      maxAtt = std::max(maxAtt, da);
+      sumPos2 += dp * dp;
+      sumAtt2 += da * da;
+      ++tracked;
+    }
+    scene::writeFileAtomically((out / "tracking.csv").string(), tr.str());
+  }
+
+  // The final state is the one at the end of the commands (the goal is the plan's state
+  // then; the vehicle coasts on after, at the goal velocity): the first STATE received at
+  // or after that stream time, else the last one.
+  const lk::State latest = s.latest.value_or(first);  // the counters: the whole session
+  lk::State last = latest;
+  double finalAt = -1;
+  if (s.streamStartUs > 0) {
+    for (const auto& r : rows) {
+      if (r.vehicle != o.vehicle || r.groundUs < s.streamStartUs) {
+        continue;
+      }
+      const double t = 1e-6 * static_cast<double>(r.groundUs - s.streamStartUs);
+      if (t >= source->duration() - 1e-9) {
+        last = r.state;
+        finalAt = t;
+        break;
+      }
+    }
+  }
+  const std::uint32_t trips = latest.watchdogTrips - first.watchdogTrips;
   nlohmann::json summary;
   summary["connect"] = o.connect;
   summary["vehicle"] = o.vehicle;
   summary["commands"] = source->times().size();
   summary["final_state"] = {{"x", last.x},   {"y", last.y},   {"theta", last.theta},
                             {"vx", last.vx}, {"vy", last.vy}, {"omega", last.omega}};
+  if (finalAt >= 0) {
+    summary["final_stream_time_s"] = finalAt;
+  }
   summary["watchdog_trips"] = trips;
-  summary["crc_errors_vehicle"] = last.crcErrors - first.crcErrors;
+  summary["crc_errors_vehicle"] = latest.crcErrors - first.crcErrors;
   summary["crc_errors_ground"] = s.crcErrors;
-  summary["rejected"] = last.rejected - first.rejected;
+  summary["rejected"] = latest.rejected - first.rejected;
   summary["acks_rejected"] = s.acksRejected;
   summary["rtt_ms_last"] = s.rttMs;
   summary["rtt_ms_max"] = s.rttMaxMs;
@@ -269,6 +378,14 @@ int runTestbedFly(const FlyOptions& o) {
   summary["frames_out"] = s.framesOut;
   summary["frames_in"] = s.framesIn;
   summary["failed"] = failed ? why : "";
+  if (tracked > 0) {
+    const double n = static_cast<double>(tracked);
+    summary["tracking_samples"] = tracked;
+    summary["tracking_position_error_max_m"] = maxPos;
+    summary["tracking_position_error_rms_m"] = std::sqrt(sumPos2 / n);
+    summary["tracking_attitude_error_max_deg"] = maxAtt;
+    summary["tracking_attitude_error_rms_deg"] = std::sqrt(sumAtt2 / n);
+  }
   bool reached = true;
   if (goal) {
     const double dp = std::hypot(last.x - goal->x, last.y - goal->y);
@@ -294,9 +411,17 @@ int runTestbedFly(const FlyOptions& o) {
   }
   std::printf(
       "; watchdog trips %u, CRC errors %u (vehicle) %llu (ground), rejected %u, rtt max %.2f ms\n",
-      trips, last.crcErrors - first.crcErrors, static_cast<unsigned long long>(s.crcErrors),
-      last.rejected - first.rejected, s.rttMaxMs);
-  std::printf("wrote %s/{link.log,telemetry.csv,summary.json}\n", out.string().c_str());
+      trips, latest.crcErrors - first.crcErrors, static_cast<unsigned long long>(s.crcErrors),
+      latest.rejected - first.rejected, s.rttMaxMs);
+  if (tracked > 0) {
+    std::printf(
+        "tracking against the plan: position error max %.3e m, RMS %.3e m; attitude error max "
+        "%.2f deg, RMS %.2f deg (%zu samples)\n",
+        maxPos, std::sqrt(sumPos2 / static_cast<double>(tracked)), maxAtt,
+        std::sqrt(sumAtt2 / static_cast<double>(tracked)), tracked);
+  }
+  std::printf("wrote %s/{link.log,telemetry.csv,%ssummary.json}\n", out.string().c_str(),
+              tracked > 0 ? "tracking.csv," : "");
   if (failed) {
     std::fprintf(stderr, "cubeplan-cli testbed fly: flight failed: %s\n", why.c_str());
     return kExitCheckFailed;

@@ -16,11 +16,13 @@ struct FlyOptions {
 
 /// Connects, arms, streams DIR/commands.csv's fan columns at its rate (heartbeat 10 Hz),
 /// disarms at the end and writes OUT/link.log (every frame), OUT/telemetry.csv
-/// (`t,x,y,theta,vx,vy,omega,mode,` each fan's applied thrust in N) and OUT/summary.json
-/// (final error against the goal, watchdog trips, CRC errors, rejected frames, round
-/// trip, loss). Exit 0 flown, 3 bad input or no connection, 4 the flight failed (link
-/// lost, ARM or a command rejected, a watchdog trip, or the end outside the goal
-/// tolerances), 6 interrupted (the vehicle is disarmed first).
+/// (`t,x,y,theta,vx,vy,omega,mode,` each fan's applied thrust in N), OUT/tracking.csv
+/// (with DIR/trajectory.csv: `t,plan_x,plan_y,plan_theta,x,y,theta,position_error,
+/// attitude_error_deg`, the flown pose against the plan's at the same stream time) and
+/// OUT/summary.json (final error against the goal, max and RMS tracking error, watchdog
+/// trips, CRC errors, rejected frames, round trip, loss). Exit 0 flown, 3 bad input or no
+/// connection, 4 the flight failed (link lost, ARM or a command rejected, a watchdog trip, or the
+/// end outside the goal tolerances), 6 interrupted (the vehicle is disarmed first).
 int runTestbedFly(const FlyOptions& options);
 
 }  // namespace cubeplan::app
