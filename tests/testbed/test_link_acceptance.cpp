@@ -9,8 +9,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
+#include "scene/scenario.hpp"
 #include "testbed/ground_station.hpp"
 #include "testbed/puck_plant.hpp"
 #include "testbed/vehicle_link.hpp"
@@ -367,4 +369,176 @@ TEST(LinkAcceptance, OpenLoopFlightThroughTheLinkEndsWhereTheCommandsLead) {
       "open loop through the link: %.3e m from the lagged puck, %.3e m from the lag-free one (lag "
       "explains %.3e m)\n",
       vsLagged, vsIdeal, lagExplains);
+}
+
+namespace {
+
+// Runs a command line, returns its output (stdout and stderr) and exit code.
+std::string runCapture(const std::string& command, int& exitCode) {
+  std::string out;
+  FILE* p = popen((command + " 2>&1").c_str(), "r");
+  if (!p) {
+    exitCode = -1;
+    return out;
+  }
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) {
+    out.append(buf, n);
+  }
+  const int status = pclose(p);
+  exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
+}
+
+std::string readText(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The same commands straight into a puck (no link), zero-order hold, ending at the last
+// row's time as the link's stream does.
+PuckState executeDirect(const PuckConfig& config, const PuckState& start,
+                        const SequenceCommandSource& commands) {
+  PuckSimulator puck(config, start);
+  const auto& times = commands.times();
+  const auto& rows = commands.thrust();
+  for (std::size_t k = 0; k + 1 < times.size(); ++k) {
+    std::vector<double> n(rows[k].size());
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      n[i] = 1e-5 * rows[k][i];
+    }
+    puck.step(times[k + 1] - times[k], n);
+  }
+  return puck.state();
+}
+
+}  // namespace
+
+// A real air-table plan (`cubeplan-cli plan airtable-docking`) flown open loop through the
+// link in simulation, lock-step. The tolerance `cubeplan-cli replay` reports for the plan
+// (the goal's position tolerance; replay itself ends micrometres from the goal) plus what
+// the 50 ms fan lag explains bounds the flight's final error at the end of the commands.
+// The lag allowance is measured, not assumed: the same commands executed directly on the
+// puck with and without the lag, the difference of their end positions. The fans' 1 mN
+// dead band (a set-point below it gives no thrust) is a separate effect: with it, as
+// cubeplan-testbed-sim flies by default, this fuel-optimal plan (most set-points below
+// 1 mN) misses by what the same direct execution with the dead band predicts; that flight
+// goes through the real programs (`testbed fly` against `cubeplan-testbed-sim`).
+TEST(LinkAcceptance, AnAirTablePlanFlownOpenLoopEndsWithinReplaysToleranceAndTheLag) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("cubeplan-fly-plan-" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  const std::string cli = CUBEPLAN_CLI;
+  int code = 0;
+  const std::string planned = runCapture(
+      cli + " plan airtable-docking --out " + dir.string() + " --threads 1 --no-plots", code);
+  ASSERT_EQ(code, 0) << planned;
+  const std::string replayed = runCapture(cli + " replay " + dir.string(), code);
+  ASSERT_EQ(code, 0) << replayed;
+  double replayError = 0, replayTolerance = 0;
+  const auto at = replayed.find("final position ");
+  ASSERT_NE(at, std::string::npos) << replayed;
+  ASSERT_EQ(std::sscanf(replayed.c_str() + at, "final position %lf m from the goal (tolerance %lf)",
+                        &replayError, &replayTolerance),
+            2)
+      << replayed;
+
+  const auto commands = std::make_shared<SequenceCommandSource>(
+      SequenceCommandSource::fromCommandsCsv(readText(dir / "commands.csv")));
+  const auto loaded = cubeplan::scene::loadBuiltinScenario("airtable-docking");
+  const auto& sc = loaded.scenario;
+  const PuckState start{sc.start.x.x(), sc.start.x.y(), 0, 0, 0, 0};
+  const Eigen::Vector2d goal(sc.goal.position.x(), sc.goal.position.y());
+  const auto missOf = [&](const PuckState& s) {
+    return std::hypot(s.x - goal.x(), s.y - goal.y());
+  };
+
+  // The lag-only puck: the default simulated vehicle without the dead band.
+  PuckConfig lagged = defaultPuckConfig();
+  for (Fan& f : lagged.fans) {
+    f.minThrust = 0;
+  }
+  PuckConfig ideal = lagged;
+  ideal.fanTimeConstant = 0;
+  const PuckState withLag = executeDirect(lagged, start, *commands);
+  const PuckState noLag = executeDirect(ideal, start, *commands);
+  const double lagAllowance = std::hypot(withLag.x - noLag.x, withLag.y - noLag.y);
+
+  // Flown through the link (in process, lock-step) against the lag-only puck.
+  PuckPlant plant({PuckSimulator(lagged, start)});
+  VehicleServerOptions vo;
+  vo.lockstep = true;
+  VehicleServer server(plant, vo);
+  auto [groundEnd, vehicleEnd] = makeLoopbackPair();
+  std::jthread serving([&, v = vehicleEnd.get()](std::stop_token st) { server.serve(*v, st); });
+  GroundOptions go;
+  go.lockstep = true;
+  GroundStation ground(std::move(groundEnd), go);
+  ASSERT_TRUE(ground.waitFor([](const GroundStatus& s) { return s.latest.has_value(); },
+                             std::chrono::seconds(2)));
+  ground.arm();
+  ASSERT_TRUE(ground.waitFor(
+      [](const GroundStatus& s) { return s.latest && s.latest->mode == Mode::Armed; },
+      std::chrono::seconds(2)));
+  ground.fly(commands);
+  ASSERT_TRUE(
+      ground.waitFor([](const GroundStatus& s) { return s.finished; }, std::chrono::seconds(60)));
+  const GroundStatus status = ground.status();
+  ground.close();
+  std::optional<State> flown;
+  for (const TelemetryRow& r : ground.takeTelemetry()) {
+    if (r.vehicle == 0 && r.groundUs >= status.streamStartUs &&
+        1e-6 * static_cast<double>(r.groundUs - status.streamStartUs) >=
+            commands->duration() - 1e-9) {
+      flown = r.state;
+      break;
+    }
+  }
+  ASSERT_TRUE(flown.has_value());
+  const double flownMiss = std::hypot(flown->x - goal.x(), flown->y - goal.y());
+  const double vsDirect = std::hypot(flown->x - withLag.x, flown->y - withLag.y);
+  std::printf(
+      "airtable-docking open loop through the link: %.3e m from the goal; replay %.3e m "
+      "(tolerance %g m); the 50 ms fan lag explains %.3e m (lag-free %.3e m, lagged %.3e m "
+      "from the goal); %.3e m from the lagged direct execution\n",
+      flownMiss, replayError, replayTolerance, lagAllowance, missOf(noLag), missOf(withLag),
+      vsDirect);
+  EXPECT_LT(replayError, replayTolerance);
+  // The lag-free puck is the replay: the same commands, ideal fans (0.01 mN quantum).
+  EXPECT_LT(missOf(noLag), replayTolerance);
+  EXPECT_LE(flownMiss, replayTolerance + lagAllowance);
+  // Against the lagged direct execution: the link adds at most one 10 ms lock-step of
+  // timing (|v| ≤ 0.1 m/s for 10 ms is 1 mm; the plan is far slower).
+  EXPECT_LT(vsDirect, 1e-3);
+  RecordProperty("final_error_m", std::to_string(flownMiss));
+  RecordProperty("replay_error_m", std::to_string(replayError));
+  RecordProperty("replay_tolerance_m", std::to_string(replayTolerance));
+  RecordProperty("lag_allowance_m", std::to_string(lagAllowance));
+
+  // The programs a user runs, with the default simulated vehicle (1 mN dead band).
+  SimProcess sim(
+      {"--lockstep", "--start", std::to_string(start.x) + "," + std::to_string(start.y) + ",0"});
+  ASSERT_GT(sim.pid, 0);
+  const std::string out = (dir / "flight").string();
+  const std::string flownText = runCapture(cli + " testbed fly " + dir.string() +
+                                               " --connect 127.0.0.1:" + std::to_string(sim.port) +
+                                               " --lockstep --out " + out,
+                                           code);
+  const PuckState deadBand = executeDirect(defaultPuckConfig(), start, *commands);
+  const std::string summary = readText(std::filesystem::path(out) / "summary.json");
+  const auto key = summary.find("\"final_position_error_m\": ");
+  ASSERT_NE(key, std::string::npos) << flownText;
+  const double cliMiss = std::strtod(summary.c_str() + key + 26, nullptr);
+  std::printf(
+      "with the 1 mN dead band (cubeplan-testbed-sim, testbed fly): %.3e m from the goal; the "
+      "same commands directly on that puck: %.3e m\n",
+      cliMiss, missOf(deadBand));
+  EXPECT_NEAR(cliMiss, missOf(deadBand), 2e-3) << flownText;
+  EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(out) / "tracking.csv"));
+  EXPECT_NE(summary.find("tracking_position_error_rms_m"), std::string::npos);
+  RecordProperty("dead_band_final_error_m", std::to_string(cliMiss));
+  std::filesystem::remove_all(dir);
 }
