@@ -391,8 +391,16 @@ void MainWindow::createMenus() {
       panel->setObjectName("testbedPanel");
       dock = new QDockWidget(tr("Testbed"), this);
       dock->setObjectName("testbedDock");
-      dock->setWidget(panel);
+      auto* scroll = new QScrollArea(dock);
+      scroll->setWidgetResizable(true);
+      scroll->setFrameShape(QFrame::NoFrame);
+      scroll->setWidget(panel);
+      dock->setWidget(scroll);
       addDockWidget(Qt::RightDockWidgetArea, dock);
+      // A tab beside Planner and Results: the whole height for the link, fans and chart.
+      if (auto* results = findChild<QDockWidget*>("resultsDock")) {
+        tabifyDockWidget(results, dock);
+      }
       viewMenu_->addAction(dock->toggleViewAction());
       connect(panel, &widgets::TestbedDock::linkVehicleChanged, view_,
               [this](bool present, double x, double y, double theta) {

@@ -180,9 +180,9 @@ void TestbedDock::buildUi() {
   recordRow->addWidget(recordBrowse);
   form->addRow(tr("Log"), recordRow);
   auto* buttons = new QHBoxLayout;
-  connect_ = new QPushButton(tr("Connect"), link);
+  connect_ = new QPushButton(tr("&Connect"), link);
   connect_->setObjectName("testbedConnect");
-  disconnect_ = new QPushButton(tr("Disconnect"), link);
+  disconnect_ = new QPushButton(tr("&Disconnect"), link);
   disconnect_->setObjectName("testbedDisconnect");
   replay_ = new QPushButton(tr("Replay Log…"), link);
   replay_->setObjectName("testbedReplay");
@@ -223,7 +223,7 @@ void TestbedDock::buildUi() {
   mode_->setFont(bold);
   grid->addWidget(new QLabel(tr("Mode"), vehicle), 0, 0);
   grid->addWidget(mode_, 0, 1, 1, 3);
-  arm_ = new QPushButton(tr("Arm"), vehicle);
+  arm_ = new QPushButton(tr("&Arm"), vehicle);
   arm_->setObjectName("testbedArm");
   disarm_ = new QPushButton(tr("Disarm"), vehicle);
   disarm_->setObjectName("testbedDisarm");
@@ -233,7 +233,7 @@ void TestbedDock::buildUi() {
   grid->addWidget(arm_, 1, 0);
   grid->addWidget(disarm_, 1, 1);
   grid->addWidget(reset_, 1, 2);
-  fly_ = new QPushButton(tr("Fly Plan"), vehicle);
+  fly_ = new QPushButton(tr("Fl&y Plan"), vehicle);
   fly_->setObjectName("testbedFly");
   fly_->setToolTip(tr("Stream the current plan's fan commands at 10 Hz (arm first)"));
   stop_ = new QPushButton(tr("Stop"), vehicle);
@@ -287,7 +287,8 @@ void TestbedDock::buildUi() {
   layout->addWidget(fans);
 
   chart_ = new QChart;
-  chart_->setTitle(tr("Tracking error (position, vehicle against the plan at the same time)"));
+  chart_->setTitle(tr("Tracking error"));
+  chart_->setToolTip(tr("Position error of the vehicle against the plan at the same stream time"));
   chart_->legend()->hide();
   series_ = new QLineSeries(chart_);
   chart_->addSeries(series_);
@@ -295,7 +296,7 @@ void TestbedDock::buildUi() {
   axisX_->setTitleText(tr("stream time (s)"));
   axisX_->setRange(0, 10);
   axisY_ = new QValueAxis(chart_);
-  axisY_->setTitleText(tr("error (mm)"));
+  axisY_->setTitleText(tr("mm"));
   axisY_->setRange(0, 10);
   chart_->addAxis(axisX_, Qt::AlignBottom);
   chart_->addAxis(axisY_, Qt::AlignLeft);
@@ -553,6 +554,7 @@ void TestbedDock::showTelemetry(const std::vector<lk::TelemetryRow>& rows,
       yMax = std::max(yMax, 1e3 * p.y());
     }
     axisY_->setRange(0, 1.15 * yMax);
+    axisY_->applyNiceNumbers();
     axisX_->setRange(0, std::max(plan_->duration(), tracking_.back().x()));
   }
   if (!last) {
@@ -650,7 +652,7 @@ void TestbedDock::poll() {
     if (s.streaming) {
       fly_->setText(tr("Flying…"));
     } else {
-      fly_->setText(tr("Fly Plan"));
+      fly_->setText(tr("Fl&y Plan"));
       if (s.finished && !s.lastError.empty()) {
         flyState_->setText(QString::fromStdString(s.lastError));
       }
