@@ -556,6 +556,7 @@ void TestbedDock::showTelemetry(const std::vector<lk::TelemetryRow>& rows,
     axisY_->setRange(0, 1.15 * yMax);
     axisY_->applyNiceNumbers();
     axisX_->setRange(0, std::max(plan_->duration(), tracking_.back().x()));
+    axisX_->applyNiceNumbers();
   }
   if (!last) {
     return;
@@ -593,6 +594,13 @@ void TestbedDock::showTelemetry(const std::vector<lk::TelemetryRow>& rows,
   }
 }
 
+double TestbedDock::msSinceState(const lk::GroundStatus& s) const {
+  // On the ground station's clock: its status time against the last STATE's reception.
+  return s.groundUs > lastStateGroundUs_
+             ? 1e-3 * static_cast<double>(s.groundUs - lastStateGroundUs_)
+             : 0.0;
+}
+
 void TestbedDock::poll() {
   if (pending_) {
     finishConnect();
@@ -600,6 +608,7 @@ void TestbedDock::poll() {
   if (station_) {
     const lk::GroundStatus s = station_->status();
     const bool wasEnded = lastStatus_ && lastStatus_->link == lk::LinkState::Closed;
+    const bool wasStreaming = lastStatus_ && lastStatus_->streaming;
     lastStatus_ = s;
     showTelemetry(station_->takeTelemetry(), s.streamStartUs, s.streaming || s.finished);
     showQuality(s);
@@ -612,7 +621,7 @@ void TestbedDock::poll() {
         text = tr("Up");
         break;
       case lk::LinkState::Lost:
-        text = tr("Lost (no STATE for %1 ms)").arg(sinceState_.elapsed());
+        text = tr("Lost (no STATE for %1 ms)").arg(msSinceState(s), 0, 'f', 0);
         break;
       case lk::LinkState::Closed:
         text = userClosed_ ? tr("Closed") : tr("Lost (the connection closed)");
@@ -622,7 +631,7 @@ void TestbedDock::poll() {
       if (!lostShown_) {
         lostShown_ = true;
         if (lastState_) {
-          msToLost_ = static_cast<double>(sinceState_.elapsed());
+          msToLost_ = msSinceState(s);
           setMessage(tr("Link lost %1 ms after the last STATE: the vehicle stops by its watchdog")
                          .arg(msToLost_, 0, 'f', 0),
                      true);
@@ -649,6 +658,16 @@ void TestbedDock::poll() {
                           : s.link == lk::LinkState::Connecting
                               ? QString()
                               : QStringLiteral("color: #d02020;"));
+    if (wasStreaming && !s.streaming && s.finished) {
+      QString end;
+      if (!tracking_.empty()) {
+        end = tr("; tracking error at the end %1 mm").arg(1e3 * tracking_.back().y(), 0, 'f', 1);
+      }
+      setMessage(tr("Flight finished: the plan's %1 s flown, the vehicle disarmed%2")
+                     .arg(plan_ ? plan_->duration() : s.streamTime, 0, 'f', 1)
+                     .arg(end),
+                 false);
+    }
     if (s.streaming) {
       fly_->setText(tr("Flying…"));
     } else {

@@ -101,8 +101,9 @@ class TestbedDock : public QWidget {
   std::optional<testbed::link::State> lastState() const { return lastState_; }
   /// Tracking-error samples shown in the chart: (stream time s, position error m).
   const std::vector<QPointF>& trackingError() const { return tracking_; }
-  /// Milliseconds from the last STATE to the moment the dock first showed Lost (< 0 when
-  /// it has not); the link-lost rule makes this about 500 ms.
+  /// Milliseconds, on the ground station's clock, from the last STATE to the status that
+  /// first said Lost (< 0 when none has): the link-lost rule makes it just over 500 ms;
+  /// the dock shows it at the next poll (≤ 40 ms later).
   double msToLost() const { return msToLost_; }
   FanBars* fanBars() const { return fanBars_; }
 
@@ -118,6 +119,7 @@ class TestbedDock : public QWidget {
   struct PendingConnect;
   void buildUi();
   void poll();
+  double msSinceState(const testbed::link::GroundStatus& s) const;
   void finishConnect();
   void showTelemetry(const std::vector<testbed::link::TelemetryRow>& rows,
                      std::uint64_t streamStartUs, bool streaming);

@@ -238,8 +238,10 @@ class TestTestbedDock : public QObject {
         "link shown Lost %lld ms after the vehicle went silent (%.0f ms after its last "
         "STATE as the dock saw it)",
         static_cast<long long>(lostAfter), dock.msToLost());
+    // The link-lost rule: 500 ms without STATE on the ground's clock (its worker wakes
+    // every few ms; a generous bound for a busy machine).
     QVERIFY(dock.msToLost() >= 500.0);
-    QVERIFY(dock.msToLost() < 1500.0);  // the rule's 500 ms + one poll, on a busy machine
+    QVERIFY(dock.msToLost() < 1000.0);
     QVERIFY(!dock.findChild<QPushButton*>("testbedArm")->isEnabled());
     QVERIFY(estop->isVisible());  // still there while the socket is open
     // Then its socket closes: still Lost (not closed by us), the ESTOP goes.
