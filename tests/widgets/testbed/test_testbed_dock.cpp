@@ -236,7 +236,7 @@ class TestTestbedDock : public QObject {
     const qint64 lostAfter = sinceFreeze.elapsed();
     qInfo(
         "link shown Lost %lld ms after the vehicle went silent (%.0f ms after its last "
-        "STATE as the dock saw it)",
+        "STATE on the ground clock)",
         static_cast<long long>(lostAfter), dock.msToLost());
     // The link-lost rule: 500 ms without STATE on the ground's clock (its worker wakes
     // every few ms; a generous bound for a busy machine).
