@@ -576,7 +576,14 @@ void TestbedDock::showTelemetry(const std::vector<lk::TelemetryRow>& rows,
   if (chartActive_ && last->groundUs >= chartStreamStartUs_) {
     streamT = 1e-6 * static_cast<double>(last->groundUs - chartStreamStartUs_);
   }
-  if (streaming && source_ && streamT >= 0) {
+  if (replaying()) {
+    // The set-point the log's ground had sent last (its FAN_CMD frames).
+    const auto it = std::upper_bound(replayCommands_.begin(), replayCommands_.end(), last->groundUs,
+                                     [](std::uint64_t t, const auto& c) { return t < c.first; });
+    if (it != replayCommands_.begin()) {
+      commanded = std::prev(it)->second;
+    }
+  } else if (streaming && source_ && streamT >= 0) {
     if (auto c = source_->next(streamT, std::nullopt)) {
       commanded = *c;
     }
@@ -726,27 +733,29 @@ bool TestbedDock::replayLog(const QString& path) {
     setMessage(tr("Cannot replay: %1 holds no STATE").arg(path), true);
     return false;
   }
-  // The flight began with the first FAN_CMD the ground sent.
+  // The ground's FAN_CMDs: the set-points shown, and the flight began with the first.
   std::uint64_t streamStart = 0;
+  std::vector<std::pair<std::uint64_t, std::vector<std::uint16_t>>> commands;
   lk::FrameDecoder d(key);
   for (const lk::LinkLogEntry& e : log) {
     if (!e.sent) {
       continue;
     }
     d.feed(e.bytes);
-    bool found = false;
     while (auto f = d.next()) {
-      if (f->type == lk::MessageType::FanCmd) {
-        streamStart = e.groundUs;
-        found = true;
-        break;
+      if (f->type != lk::MessageType::FanCmd) {
+        continue;
       }
-    }
-    if (found) {
-      break;
+      if (auto m = lk::decodePayload(f->type, f->payload)) {
+        if (commands.empty()) {
+          streamStart = e.groundUs;
+        }
+        commands.emplace_back(e.groundUs, std::get<lk::FanCmd>(*m).thrust);
+      }
     }
   }
   startReplay(std::move(rows), streamStart);
+  replayCommands_ = std::move(commands);
   setMessage(tr("Replaying %1").arg(path), false);
   return true;
 }
@@ -756,10 +765,7 @@ void TestbedDock::startReplay(std::vector<lk::TelemetryRow> rows, std::uint64_t 
   replayRows_ = std::move(rows);
   replayNext_ = 0;
   replayStreamStartUs_ = streamStartUs;
-  if (plan_) {
-    source_ = std::make_shared<lk::SequenceCommandSource>(
-        lk::SequenceCommandSource::fromPlannedMotion(*plan_, kFlyRate));
-  }
+  replayCommands_.clear();
   replayClock_.start();
   updateButtons();
 }

@@ -64,7 +64,8 @@ class FanBars : public QWidget {
 /// the tracking error (position error of the vehicle against the plan at the same stream
 /// time, mm) against time in a chart. Record writes the session's link log
 /// (GroundOptions::logPath) to the chosen file; Replay plays a log's telemetry back
-/// through the same display at its recorded pace, with no network.
+/// through the same display at its recorded pace, with no network (the set-points from
+/// the log's FAN_CMD frames; the tracking error against the plan set with setPlan()).
 ///
 /// The live vehicle and the plan's ghost at the stream time are reported through
 /// linkVehicleChanged() / ghostTimeChanged() (main_window forwards them to the 3-D view).
@@ -182,6 +183,7 @@ class TestbedDock : public QWidget {
   std::vector<testbed::link::TelemetryRow> replayRows_;
   std::size_t replayNext_ = 0;
   std::uint64_t replayStreamStartUs_ = 0;
+  std::vector<std::pair<std::uint64_t, std::vector<std::uint16_t>>> replayCommands_;
   QElapsedTimer replayClock_;
 };
 

@@ -261,6 +261,7 @@ class TestTestbedDock : public QObject {
     QVERIFY(dock.replayLog(log));
     QVERIFY(dock.replaying());
     QTRY_VERIFY_WITH_TIMEOUT(dock.lastState() && anyNonZero(dock.lastState()->thrust), 10000);
+    QVERIFY(anyNonZero(dock.fanBars()->commanded()));  // the log's FAN_CMDs
     QTRY_VERIFY_WITH_TIMEOUT(!dock.trackingError().empty(), 5000);
     QTRY_VERIFY_WITH_TIMEOUT(!dock.replaying(), 15000);
     QCOMPARE(dock.lastState()->mode, lk::Mode::Estop);
