@@ -25,6 +25,16 @@ if(CUBEPLAN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# The fuzz build instruments every library for libFuzzer and the sanitizers and builds
+# only the Qt-free rooms (planner, scene, testbed) and the fuzz targets (tests/fuzz).
+if(CUBEPLAN_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CUBEPLAN_FUZZ needs clang (libFuzzer): configure with --preset fuzz")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
@@ -38,12 +48,16 @@ find_package(mrpt-comms REQUIRED)
 find_package(mrpt-poses REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(ZLIB REQUIRED)  # crc32 of the vehicle link's frames
-# The faces (widgets/, the desktop application, the plots the command line writes).
-find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets OpenGL OpenGLWidgets Charts Svg Test)
-
 add_subdirectory(planner)
 add_subdirectory(scene)
 add_subdirectory(testbed)
+if(CUBEPLAN_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
+# The faces (widgets/, the desktop application, the plots the command line writes).
+find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets OpenGL OpenGLWidgets Charts Svg Test)
 add_subdirectory(widgets)
 add_subdirectory(app)
 
@@ -55,10 +69,6 @@ endif()
 if(CUBEPLAN_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
-endif()
-
-if(CUBEPLAN_FUZZ)
-  add_subdirectory(tests/fuzz)
 endif()
 
 add_subdirectory(packaging)

@@ -16,6 +16,7 @@
 #include <fstream>
 #include <functional>
 #include <initializer_list>
+#include <iterator>
 #include <limits>
 #include <random>
 #include <sstream>
@@ -146,6 +147,40 @@ void checkSize(const std::string& name, std::uintmax_t bytes, const MeshLimits& 
   }
 }
 
+/// A binary glTF (GLB) container whose declared sizes disagree with its bytes: assimp
+/// 5.2 allocates what the header declares before reading, so a corrupt length asks for
+/// gigabytes. Returns the problem, or empty when the container is consistent (or the
+/// bytes are not a GLB).
+std::string glbContainerProblem(std::span<const std::uint8_t> b) {
+  const auto u32 = [&](std::size_t at) {
+    return static_cast<std::uint32_t>(b[at]) | static_cast<std::uint32_t>(b[at + 1]) << 8 |
+           static_cast<std::uint32_t>(b[at + 2]) << 16 |
+           static_cast<std::uint32_t>(b[at + 3]) << 24;
+  };
+  if (b.size() < 4 || std::memcmp(b.data(), "glTF", 4) != 0) {
+    return {};
+  }
+  if (b.size() < 12) {
+    return "truncated binary glTF header";
+  }
+  if (u32(8) != b.size()) {
+    return "binary glTF header declares " + std::to_string(u32(8)) + " bytes, the file has " +
+           std::to_string(b.size());
+  }
+  for (std::size_t at = 12; at < b.size();) {
+    if (b.size() - at < 8) {
+      return "truncated binary glTF chunk header at byte " + std::to_string(at);
+    }
+    const std::uint64_t length = u32(at);
+    if (length > b.size() - at - 8) {
+      return "binary glTF chunk at byte " + std::to_string(at) + " declares " +
+             std::to_string(length) + " bytes, " + std::to_string(b.size() - at - 8) + " remain";
+    }
+    at += 8 + length;
+  }
+  return {};
+}
+
 /// What importMesh() and importMeshFromMemory() share once assimp has read the scene.
 MeshImport convertScene(const aiScene* scene, const Assimp::Importer& importer,
                         const std::string& path, double scale, const MeshLimits& limits) {
@@ -270,6 +305,17 @@ MeshImport importMesh(const std::string& path, double scale, const MeshLimits& l
     throw MeshError(path, "cannot read the file's size: " + ec.message());
   }
   checkSize(path, bytes, limits);
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::array<char, 4> magic{};
+    if (in.read(magic.data(), 4) && std::memcmp(magic.data(), "glTF", 4) == 0) {
+      const std::vector<std::uint8_t> all((std::istreambuf_iterator<char>(in.seekg(0))),
+                                          std::istreambuf_iterator<char>());
+      if (const std::string problem = glbContainerProblem(all); !problem.empty()) {
+        throw MeshError(path, "cannot read mesh: " + problem);
+      }
+    }
+  }
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFile(path, kImportFlags);
   return convertScene(scene, importer, path, scale, limits);
@@ -281,6 +327,9 @@ MeshImport importMeshFromMemory(std::span<const std::uint8_t> bytes, const std::
   checkSize(name, bytes.size(), limits);
   if (bytes.empty()) {
     throw MeshError(name, "cannot read mesh: no data");
+  }
+  if (const std::string problem = glbContainerProblem(bytes); !problem.empty()) {
+    throw MeshError(name, "cannot read mesh: " + problem);
   }
   Assimp::Importer importer;
   const aiScene* scene =

@@ -99,6 +99,20 @@ double numberOf(const cv::FileNode& n, const std::string& path, const std::strin
 /// An OpenCV matrix node (!!opencv-matrix) as doubles, row-major.
 std::vector<double> readOpenCvMatrix(const cv::FileNode& n, const std::string& path,
                                      const std::string& field, int* rows, int* cols) {
+  // OpenCV allocates rows × cols as the file says before it reads the data: check the
+  // sizes first (a camera file's matrices are at most 3 × 3 and 1 × 14), so that a
+  // corrupt size cannot ask for gigabytes.
+  if (!n.isMap() || !n["rows"].isInt() || !n["cols"].isInt() || !n["data"].isSeq())
+    throw CameraFileError(path, field +
+                                    ": expected an !!opencv-matrix with integer rows and "
+                                    "cols and a data list");
+  const int r = static_cast<int>(n["rows"]);
+  const int c = static_cast<int>(n["cols"]);
+  if (r < 1 || c < 1 || r > 16 || c > 16 ||
+      static_cast<std::size_t>(r) * static_cast<std::size_t>(c) != n["data"].size())
+    throw CameraFileError(path, field + ": rows × cols = " + std::to_string(r) + " × " +
+                                    std::to_string(c) + " does not match its " +
+                                    std::to_string(n["data"].size()) + " numbers");
   cv::Mat m;
   try {
     n >> m;
@@ -296,9 +310,30 @@ void writeRosCameraInfo(const std::string& path, const CameraModel& camera) {
 }
 
 CameraModel readCameraFile(const std::string& path, CameraFileFormat* format) {
+  return parseCameraFile(readText(path), path, format);
+}
+
+namespace {
+
+CameraModel parseCameraText(std::string text, const std::string& path, CameraFileFormat* format);
+
+}  // namespace
+
+CameraModel parseCameraFile(std::string text, const std::string& path, CameraFileFormat* format) {
+  // OpenCV's FileStorage throws cv::Exception from its accessors for some malformed
+  // documents (e.g. a root that is not a map): every one becomes a CameraFileError.
+  try {
+    return parseCameraText(std::move(text), path, format);
+  } catch (const cv::Exception& e) {
+    throw CameraFileError(path, "not a valid YAML camera file (" + e.err + ")");
+  }
+}
+
+namespace {
+
+CameraModel parseCameraText(std::string text, const std::string& path, CameraFileFormat* format) {
   // OpenCV 4.6 refuses YAML without a "%YAML" directive, which ROS files lack: it is
   // added in memory (so a parse error's line number is two above the file's).
-  std::string text = readText(path);
   if (text.rfind("%YAML", 0) != 0)
     text = "%YAML:1.0\n---\n" + text;
   cv::FileStorage fs;
@@ -366,5 +401,7 @@ CameraModel readCameraFile(const std::string& path, CameraFileFormat* format) {
   validateOrThrow(path, camera);
   return camera;
 }
+
+}  // namespace
 
 }  // namespace cubeplan::testbed

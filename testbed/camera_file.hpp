@@ -73,6 +73,10 @@ void writeRosCameraInfo(const std::string& path, const CameraModel& camera);
 /// given, receives the format found. Throws CameraFileError naming the file and field.
 CameraModel readCameraFile(const std::string& path, CameraFileFormat* format = nullptr);
 
+/// The same from the file's text; `path` names it in messages.
+CameraModel parseCameraFile(std::string text, const std::string& path,
+                            CameraFileFormat* format = nullptr);
+
 /// Checks a camera as readCameraFile does; throws std::invalid_argument naming the field
 /// (image_width, image_height, camera_matrix, distortion_coefficients).
 void validateCamera(const CameraModel& camera);

@@ -1,11 +1,19 @@
-# libFuzzer targets (clang only; cmake --preset fuzz && cmake --build --preset fuzz).
-if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  message(FATAL_ERROR "CUBEPLAN_FUZZ needs clang (libFuzzer): configure with --preset fuzz")
-endif()
-# The link's decoder, built from its sources alone with the fuzzer and the sanitizers.
-add_executable(fuzz_link_frame fuzz_link_frame.cpp ${PROJECT_SOURCE_DIR}/testbed/link_frame.cpp)
-target_include_directories(fuzz_link_frame PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_options(fuzz_link_frame PRIVATE -fsanitize=fuzzer,address,undefined
-                       -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-target_link_options(fuzz_link_frame PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_libraries(fuzz_link_frame PRIVATE OpenSSL::Crypto ZLIB::ZLIB cubeplan_warnings)
+# libFuzzer targets, one per input surface (cmake --preset fuzz && cmake --build --preset
+# fuzz). The top-level CMakeLists instruments every library with
+# -fsanitize=fuzzer-no-link,address,undefined in this build; each target adds the fuzzer's
+# main. Seeds: corpus/<surface>/ (see corpus/README.md). Run one, e.g.
+#   build-fuzz/tests/fuzz/fuzz_scenario -runs=1000000 tests/fuzz/corpus/scenario
+function(cubeplan_fuzz_target name)
+  add_executable(${name} ${name}.cpp)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(${name} PRIVATE ${ARGN} cubeplan_warnings)
+endfunction()
+
+cubeplan_fuzz_target(fuzz_scenario cubeplan::scene)
+cubeplan_fuzz_target(fuzz_mesh cubeplan::scene)
+cubeplan_fuzz_target(fuzz_commands_csv cubeplan::planner cubeplan::testbed)
+cubeplan_fuzz_target(fuzz_trajectory_csv cubeplan::planner)
+cubeplan_fuzz_target(fuzz_ccsds cubeplan::planner)
+cubeplan_fuzz_target(fuzz_calibration_yaml cubeplan::testbed)
+cubeplan_fuzz_target(fuzz_leds cubeplan::testbed)
+cubeplan_fuzz_target(fuzz_link_frame cubeplan::testbed)

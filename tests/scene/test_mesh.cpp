@@ -290,6 +290,25 @@ TEST(ImportMesh, FilesAboveTheLimitsAreRefused) {
   EXPECT_NO_THROW((void)importMesh(data("bunny.obj")));
 }
 
+// Found by fuzz_mesh: a binary glTF whose chunk declares 0x02ff0204 bytes in a 374-byte
+// file made assimp 5.2 allocate 2.8 GB before reading. The container is checked first,
+// from a file and from memory.
+TEST(ImportMesh, FuzzRegressionGlbDeclaredLengthIsChecked) {
+  const std::string path = data("fuzz/glb-chunk-length.glb");
+  expectMeshError(path, "cannot read mesh: binary glTF");
+  std::ifstream in(path, std::ios::binary);
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                        std::istreambuf_iterator<char>());
+  try {
+    (void)cubeplan::scene::importMeshFromMemory(bytes, "glb", "upload.glb");
+    ADD_FAILURE() << "accepted";
+  } catch (const MeshError& e) {
+    EXPECT_NE(std::string(e.what()).find("upload.glb: cannot read mesh: binary glTF"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(ImportMesh, UnknownFormatIsRejected) {
   expectMeshError(data("README.md"), "cannot read mesh: ");
 }

@@ -245,3 +245,27 @@ TEST(CameraFile, WriteRefusesInvalidCameraAndKeepsOldFile) {
                tb::CameraFileError);
   fs::remove_all(dir);
 }
+
+// Found by fuzz_calibration_yaml: "cols:(0" made OpenCV allocate rows × cols from a
+// garbage size (85 GB) before reading the data. The sizes are checked first.
+TEST(CameraFile, FuzzRegressionCorruptMatrixSizeIsRefused) {
+  const std::string path = std::string(CUBEPLAN_TEST_DATA) + "/fuzz/camera-bad-cols.yml";
+  try {
+    (void)tb::readCameraFile(path);
+    FAIL() << "accepted";
+  } catch (const tb::CameraFileError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(path + ": distortion_coefficients: ", 0), 0u) << e.what();
+  }
+}
+
+// Found by fuzz_calibration_yaml: a document OpenCV parses into something other than a
+// map made FileStorage::operator[] throw cv::Exception out of readCameraFile.
+TEST(CameraFile, FuzzRegressionBrokenDocumentIsACameraFileError) {
+  const std::string path = std::string(CUBEPLAN_TEST_DATA) + "/fuzz/camera-broken-document.yml";
+  try {
+    (void)tb::readCameraFile(path);
+    FAIL() << "accepted";
+  } catch (const tb::CameraFileError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(path + ": ", 0), 0u) << e.what();
+  }
+}
