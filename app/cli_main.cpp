@@ -55,8 +55,9 @@ Commands:
   bench [--repetitions R] [--threads N]
             Time the default scenario at the paper's settings (N = 1000, 11
             iterations) and the real-time settings (N = 250, 10 iterations), R runs
-            each (default 3), and print medians of wall time, time per sample,
-            iterations, cost, dV and dH beside the paper's figures.
+            each (default 3), and print medians of wall time, CPU time (all
+            threads), time per sample, iterations, cost, dV and dH beside the
+            paper's figures.
   bench --study [--out DIR] [--placements P] [--iterations I] [--repetitions R]
             [--samples-list N1,N2,...] [--threads N] [--full] [--no-plots]
             The paper's Fig. 6: cost against iterations and runtime for

@@ -716,10 +716,10 @@ int runBench(int repetitions, std::optional<int> threads) {
   std::printf(
       "the paper: 30 s on a 2 GHz Core i7 for N = 1000 and 11 iterations; "
       "dV = 0.089 m/s, dH = 0.035 N m s\n\n");
-  std::printf("%-36s %10s %12s %6s %10s %9s %10s %6s\n", "setting (medians)", "wall [s]",
-              "per sample", "iter", "cost", "dV [m/s]", "dH [N m s]", "ok");
+  std::printf("%-36s %10s %9s %12s %6s %10s %9s %10s %6s\n", "setting (medians)", "wall [s]",
+              "cpu [s]", "per sample", "iter", "cost", "dV [m/s]", "dH [N m s]", "ok");
   for (const Setting& st : settings) {
-    std::vector<double> wall, perSample, cost, dv, dh, iters;
+    std::vector<double> wall, cpu, perSample, cost, dv, dh, iters;
     int planned = 0;
     for (int r = 1; r <= repetitions; ++r) {
       scene::Scenario s = loaded.scenario;
@@ -731,9 +731,11 @@ int runBench(int repetitions, std::optional<int> threads) {
         s.planner.threads = *threads;
       const scene::ScenarioProblem sp = scene::makePlanningProblem(s);
       const auto t0 = std::chrono::steady_clock::now();
+      const std::clock_t c0 = std::clock();  // CPU time of all threads: robust to load
       const planner::Plan plan = planner::plan(sp.problem);
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      cpu.push_back(static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
       const auto n = static_cast<double>(plan.iterations.size());
       wall.push_back(seconds);
       perSample.push_back(seconds / (n * st.samples));
@@ -743,9 +745,9 @@ int runBench(int repetitions, std::optional<int> threads) {
       dh.push_back(plan.metrics.angularMomentumChange);
       planned += plan.status == planner::PlanStatus::Planned ? 1 : 0;
     }
-    std::printf("%-36s %10.3f %9.1f us %6.0f %10.4f %9.4f %10.4f %3d/%d\n", st.label, median(wall),
-                1e6 * median(perSample), median(iters), median(cost), median(dv), median(dh),
-                planned, repetitions);
+    std::printf("%-36s %10.3f %9.3f %9.1f us %6.0f %10.4f %9.4f %10.4f %3d/%d\n", st.label,
+                median(wall), median(cpu), 1e6 * median(perSample), median(iters), median(cost),
+                median(dv), median(dh), planned, repetitions);
   }
   return kExitOk;
 }
