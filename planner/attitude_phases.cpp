@@ -76,14 +76,18 @@ AttitudePhases::AttitudePhases(const Vehicle& vehicle, const Environment& enviro
   }
   generator_ = translationalGenerator(environment_, vehicle_.mass);
   const auto n = static_cast<std::size_t>(steps);
+  // The end slew may be shorter than the start slew: its table ends at the goal.
+  const auto nEnd = static_cast<std::size_t>(std::lround(endDuration_ / controlStep));
   const Mat7 one = (generator_ * controlStep).exp();
   startCoast_.resize(n + 1);
-  endCoast_.resize(n + 1);
+  endCoast_.resize(nEnd + 1);
   startCoast_[0] = stateVector(boundary_.start.x, boundary_.start.v);
   endCoast_[0] = (generator_ * -endDuration_).exp() *
                  stateVector(boundary_.goalPosition, boundary_.goalVelocity);
   for (std::size_t k = 1; k <= n; ++k) {
     startCoast_[k] = one * startCoast_[k - 1];
+  }
+  for (std::size_t k = 1; k <= nEnd; ++k) {
     endCoast_[k] = one * endCoast_[k - 1];
   }
   // The thrust phase runs from the coasted start to the state that coasts onto the goal.

@@ -86,6 +86,14 @@ TEST_P(BoundaryStates, ThePlanStartsAtTheStartAndItsCommandsEndAtTheGoal) {
       EXPECT_LE(cp::so3::angleBetween(x.R, s.goal.orientation->normalized().toRotationMatrix()),
                 0.5 * kDeg);
     }
+    // The sampled plan (checks, cost, exports) ends at the goal at the plan's end, its
+    // times increasing (an end slew shorter than the start slew included).
+    const cp::TrajectoryPoint& end = plan.trajectory.points.back();
+    EXPECT_NEAR(end.t, plan.timeline->duration(), 1e-9);
+    EXPECT_LT((end.state.x - s.goal.position).norm(), 1e-6);
+    for (std::size_t k = 1; k < plan.trajectory.points.size(); ++k) {
+      ASSERT_GT(plan.trajectory.points[k].t, plan.trajectory.points[k - 1].t) << k;
+    }
     // The plan itself ends at the goal rate (and attitude): the open-loop result is not luck.
     const cp::State last = plan.timeline->at(plan.timeline->duration()).state;
     EXPECT_LT((last.w - s.goal.angularVelocity).norm(), 1e-9);
