@@ -166,10 +166,12 @@ TrajectoryPoint AttitudePhases::endAt(const PhaseCurves& curves, double tau) con
   return slewPoint(curves.end, tau, x, v, a);
 }
 
-void AttitudePhases::sampleSlew(const RotationCurve& curve, bool end,
-                                SampledTrajectory& out) const {
+void AttitudePhases::sampleSlew(const RotationCurve& curve, bool end, SampledTrajectory& out,
+                                int stride) const {
   const std::vector<Vec7>& table = end ? endCoast_ : startCoast_;
-  const auto n = static_cast<int>(table.size());
+  const auto full = static_cast<int>(table.size());
+  stride = std::max(1, stride);
+  const int n = (full - 1 + stride - 1) / stride + 1;  // k = j·stride, and the last one
   out.points.resize(static_cast<std::size_t>(n));
   out.commands.resize(layout_.actuatorCount(), n);
   out.allocationOk.resize(static_cast<std::size_t>(n));
@@ -177,23 +179,26 @@ void AttitudePhases::sampleSlew(const RotationCurve& curve, bool end,
   out.singular = false;
   const double duration = end ? endDuration_ : startDuration_;
   Eigen::Matrix<double, 6, 1> w;
-  for (int k = 0; k < n; ++k) {
+  for (int j = 0; j < n; ++j) {
+    const int k = std::min(j * stride, full - 1);
     const Vec7& s = table[static_cast<std::size_t>(k)];
-    const double tau = k == n - 1 ? duration : k * step_;
-    TrajectoryPoint& p = out.points[static_cast<std::size_t>(k)];
+    const double tau = k == full - 1 ? duration : k * step_;
+    TrajectoryPoint& p = out.points[static_cast<std::size_t>(j)];
     p = slewPoint(curve, tau, s.head<3>(), s.segment<3>(3), (generator_ * s).segment<3>(3));
     w << p.wrench.torque, p.wrench.force;
-    out.allocationOk[static_cast<std::size_t>(k)] =
-        layout_.allocateInto(w, out.commands.col(k)) ? 1 : 0;
+    out.allocationOk[static_cast<std::size_t>(j)] =
+        layout_.allocateInto(w, out.commands.col(j)) ? 1 : 0;
   }
 }
 
-void AttitudePhases::sampleStart(const PhaseCurves& curves, SampledTrajectory& out) const {
-  sampleSlew(curves.start, false, out);
+void AttitudePhases::sampleStart(const PhaseCurves& curves, SampledTrajectory& out,
+                                 int stride) const {
+  sampleSlew(curves.start, false, out, stride);
 }
 
-void AttitudePhases::sampleEnd(const PhaseCurves& curves, SampledTrajectory& out) const {
-  sampleSlew(curves.end, true, out);
+void AttitudePhases::sampleEnd(const PhaseCurves& curves, SampledTrajectory& out,
+                               int stride) const {
+  sampleSlew(curves.end, true, out, stride);
 }
 
 namespace {

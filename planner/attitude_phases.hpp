@@ -72,16 +72,18 @@ class AttitudePhases {
   Eigen::Vector3d slewTorque(const RotationCurve& curve, double tau) const;
 
   /// The slews sampled at the control step, both ends included (start: t = 0 … t_s,
-  /// end: τ = 0 … t_e, local times), with their commands. Reuses storage.
-  void sampleStart(const PhaseCurves& curves, SampledTrajectory& out) const;
-  void sampleEnd(const PhaseCurves& curves, SampledTrajectory& out) const;
+  /// end: τ = 0 … t_e, local times), with their commands. Reuses storage. `stride` > 1
+  /// takes every stride-th sample and the last one (a subset of the full grid, the same
+  /// values).
+  void sampleStart(const PhaseCurves& curves, SampledTrajectory& out, int stride = 1) const;
+  void sampleEnd(const PhaseCurves& curves, SampledTrajectory& out, int stride = 1) const;
 
  private:
   TrajectoryPoint slewPoint(const RotationCurve& curve, double tau, const Eigen::Vector3d& x,
                             const Eigen::Vector3d& v, const Eigen::Vector3d& a) const;
   void coastAt(double t, bool end, Eigen::Vector3d& x, Eigen::Vector3d& v,
                Eigen::Vector3d& a) const;
-  void sampleSlew(const RotationCurve& curve, bool end, SampledTrajectory& out) const;
+  void sampleSlew(const RotationCurve& curve, bool end, SampledTrajectory& out, int stride) const;
 
   Vehicle vehicle_;
   Environment environment_;

@@ -59,10 +59,16 @@ class EvaluationPool {
 
   /// Evaluates every sample into `out` and returns true, or returns false when `stop`
   /// was requested before all were evaluated (then `done[i]` tells which were).
-  bool evaluate(const std::vector<Eigen::VectorXd>& samples, std::vector<Evaluation>& out,
-                std::vector<unsigned char>& done, std::stop_token stop) {
-    std::fill(done.begin(), done.end(), static_cast<unsigned char>(0));
+  /// `indices`: the samples to evaluate (screen(): all of them; evaluate(): a batch).
+  bool evaluate(const std::vector<Eigen::VectorXd>& samples, const std::vector<int>& indices,
+                bool screen, std::vector<Evaluation>& out, std::vector<unsigned char>& done,
+                std::stop_token stop) {
+    for (const int i : indices) {
+      done[static_cast<std::size_t>(i)] = 0;
+    }
     samples_ = &samples;
+    indices_ = &indices;
+    screen_ = screen;
     out_ = &out;
     done_ = &done;
     stop_ = std::move(stop);
@@ -83,7 +89,8 @@ class EvaluationPool {
         std::rethrow_exception(first);
       }
     }
-    return std::all_of(done.begin(), done.end(), [](unsigned char d) { return d != 0; });
+    return std::all_of(indices.begin(), indices.end(),
+                       [&](int i) { return done[static_cast<std::size_t>(i)] != 0; });
   }
 
  private:
@@ -110,18 +117,20 @@ class EvaluationPool {
   }
 
   void drain(int t) {
-    const std::size_t n = samples_->size();
+    const std::size_t n = indices_->size();
     SampleEvaluator& evaluator = *evaluators_[static_cast<std::size_t>(t)];
     for (;;) {
       if (abort_.load(std::memory_order_relaxed) || stop_.stop_requested()) {
         return;
       }
-      const std::size_t i = next_.fetch_add(1, std::memory_order_relaxed);
-      if (i >= n) {
+      const std::size_t claimed = next_.fetch_add(1, std::memory_order_relaxed);
+      if (claimed >= n) {
         return;
       }
+      const auto i = static_cast<std::size_t>((*indices_)[claimed]);
       try {
-        (*out_)[i] = evaluator.evaluate((*samples_)[i]);
+        (*out_)[i] =
+            screen_ ? evaluator.screen((*samples_)[i]) : evaluator.evaluate((*samples_)[i]);
         (*done_)[i] = 1;
       } catch (...) {
         errors_[static_cast<std::size_t>(t)] = std::current_exception();
@@ -135,6 +144,8 @@ class EvaluationPool {
   std::vector<std::exception_ptr> errors_;
   // The batch, published to the workers by the release increment of generation_.
   const std::vector<Eigen::VectorXd>* samples_ = nullptr;
+  const std::vector<int>* indices_ = nullptr;
+  bool screen_ = true;
   std::vector<Evaluation>* out_ = nullptr;
   std::vector<unsigned char>* done_ = nullptr;
   std::stop_token stop_;
@@ -148,7 +159,11 @@ class EvaluationPool {
 
 /// Invalid values rank last (see Evaluation).
 Evaluation sanitize(Evaluation e, const Eigen::VectorXd& z) {
+  if (e.provisional) {
+    e.violation = 0.0;
+  }
   if (!std::isfinite(e.cost) || std::isnan(e.violation) || !z.allFinite()) {
+    e.provisional = false;
     e.violation = kInf;
     if (!std::isfinite(e.cost)) {
       e.cost = kInf;
@@ -157,14 +172,17 @@ Evaluation sanitize(Evaluation e, const Eigen::VectorXd& z) {
   return e;
 }
 
-/// Strict ranking without the index tie-break: feasible by cost, then infeasible by
-/// (violation, cost).
+/// Strict ranking without the index tie-break: feasible by cost, then provisional by
+/// cost, then infeasible by (violation, cost).
 bool better(const Evaluation& a, const Evaluation& b) {
   if (a.feasible() != b.feasible()) {
     return a.feasible();
   }
   if (a.feasible()) {
     return a.cost < b.cost;
+  }
+  if (a.provisional != b.provisional) {
+    return a.provisional;
   }
   if (a.violation != b.violation) {
     return a.violation < b.violation;
@@ -361,6 +379,11 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
   std::vector<Evaluation> evaluations(static_cast<std::size_t>(N));
   std::vector<unsigned char> done(static_cast<std::size_t>(N), 0);
   std::vector<int> order(static_cast<std::size_t>(N));
+  std::vector<int> all(static_cast<std::size_t>(N));
+  std::iota(all.begin(), all.end(), 0);
+  std::vector<int> pending, batch;
+  // Provisional samples are evaluated in batches of at least this many (parallel work).
+  constexpr int kMinBatch = 16;
   std::vector<int> elite;
   elite.reserve(static_cast<std::size_t>(eliteTarget));
 
@@ -395,11 +418,44 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
         }
       }
     }
-    // 2. Evaluate in parallel.
-    const bool complete = pool.evaluate(samples, evaluations, done, stop);
+    // 2. Evaluate in parallel: screen every sample, then evaluate the provisional ones
+    // that can still enter the elite, in order of screened cost.
+    bool complete = pool.evaluate(samples, all, true, evaluations, done, stop);
     for (int i = 0; i < N; ++i) {
       if (done[i]) {
         evaluations[i] = sanitize(evaluations[i], samples[i]);
+      }
+    }
+    if (complete) {
+      pending.clear();
+      int feasibleSoFar = 0;
+      for (int i = 0; i < N; ++i) {
+        pending.push_back(i);
+        feasibleSoFar += evaluations[i].feasible() ? 1 : 0;
+      }
+      std::erase_if(pending, [&](int i) { return !evaluations[i].provisional; });
+      std::sort(pending.begin(), pending.end(), [&](int a, int b) {
+        return evaluations[a].cost < evaluations[b].cost ||
+               (evaluations[a].cost == evaluations[b].cost && a < b);
+      });
+      std::size_t next = 0;
+      while (complete && next < pending.size() && feasibleSoFar < eliteTarget) {
+        const auto size =
+            static_cast<std::size_t>(std::max(kMinBatch, eliteTarget - feasibleSoFar));
+        batch.assign(
+            pending.begin() + static_cast<std::ptrdiff_t>(next),
+            pending.begin() + static_cast<std::ptrdiff_t>(std::min(pending.size(), next + size)));
+        next += batch.size();
+        complete = pool.evaluate(samples, batch, false, evaluations, done, stop);
+        for (const int i : batch) {
+          if (done[i]) {
+            evaluations[i] = sanitize(evaluations[i], samples[i]);
+            evaluations[i].provisional = false;
+            feasibleSoFar += evaluations[i].feasible() ? 1 : 0;
+          } else {
+            done[i] = 1;  // keeps its provisional screen result
+          }
+        }
       }
     }
     if (!complete) {

@@ -20,7 +20,11 @@
 ///  1. draw N samples sequentially from p_{j−1} with ONE std::mt19937_64 seeded once from
 ///     `settings.seed` (so the samples never depend on the thread count), and apply
 ///     `problem.project` to each, on the thread that called run();
-///  2. evaluate them in parallel on `threads` workers, each with its own evaluator;
+///  2. evaluate them in parallel on `threads` workers, each with its own evaluator:
+///     first SampleEvaluator::screen() for every sample, then evaluate() for the samples
+///     the screen left provisional, in order of their screened cost (index on ties), in
+///     batches of at least 16 (never fewer than the elite still lacks), until ⌈ρN⌉ are
+///     feasible or none is left; the provisional samples not needed stay provisional;
 ///  3. rank them: feasible samples first by (cost, index); then infeasible samples by
 ///     (violation, cost, index);
 ///  4. elite = the ⌈ρN⌉ best feasible samples (infeasible samples are discarded). If
@@ -75,7 +79,11 @@ struct Evaluation {
   double cost = std::numeric_limits<double>::infinity();
   /// 0 when all constraints hold, else > 0, a measure of how much they are violated.
   double violation = std::numeric_limits<double>::infinity();
-  bool feasible() const { return violation <= 0; }
+  /// From SampleEvaluator::screen(): the sample passed the screen (violation 0, cost an
+  /// estimate) and only evaluate() can tell whether it is feasible. Not feasible yet; it
+  /// ranks after every feasible sample and before every infeasible one.
+  bool provisional = false;
+  bool feasible() const { return violation <= 0 && !provisional; }
 };
 
 /// Evaluates samples on one worker thread. The optimizer creates one instance per
@@ -89,6 +97,13 @@ class SampleEvaluator {
  public:
   virtual ~SampleEvaluator() = default;
   virtual Evaluation evaluate(const Eigen::VectorXd& z) = 0;
+  /// A cheaper first look at a sample (default: evaluate()). An evaluation that is not
+  /// provisional is final: it ranks the sample as evaluate() would (an infeasible
+  /// sample's violation may be an estimate). A provisional one (see Evaluation) makes the
+  /// optimizer call evaluate() on that sample if it can still enter the elite: in order
+  /// of the screened cost, until the elite is full of feasible samples. The same rules
+  /// as evaluate() apply (deterministic, one sample at a time per instance).
+  virtual Evaluation screen(const Eigen::VectorXd& z) { return evaluate(z); }
 };
 
 /// Wraps a stateless function as an evaluator factory. `f` is called concurrently from
@@ -120,8 +135,8 @@ struct CrossEntropyStatistics {
   /// Best feasible cost found so far, and among this iteration's samples (+∞ if none).
   double bestCost = std::numeric_limits<double>::infinity();
   double iterationBestCost = std::numeric_limits<double>::infinity();
-  double eliteThreshold = 0.0;  ///< γ: cost of the worst elite sample
-  double feasibleFraction = 0.0;
+  double eliteThreshold = 0.0;    ///< γ: cost of the worst elite sample
+  double feasibleFraction = 0.0;  ///< found feasible (provisional samples not counted)
   int eliteSize = 0;
   int components = 0;           ///< of the refitted, smoothed mixture p_j
   bool infeasible = false;      ///< fewer than minElite feasible: the fallback filled the elite

@@ -259,8 +259,11 @@ TrajectoryPoint TrajectoryGenerator::invertFlat(const Vector3d* x, const Rotatio
   return p;
 }
 
-void TrajectoryGenerator::sample(Motion& motion, SampledTrajectory& out) const {
-  const int n = sampleCount_;
+void TrajectoryGenerator::sample(Motion& motion, SampledTrajectory& out, int stride) const {
+  const int full = sampleCount_;
+  stride = std::max(1, stride);
+  // Samples taken: k = j·stride for j = 0 … n − 2, and the last one, full − 1.
+  const int n = (full - 1 + stride - 1) / stride + 1;
   out.points.resize(n);
   out.commands.resize(layout_.actuatorCount(), n);
   out.allocationOk.resize(n);
@@ -272,7 +275,8 @@ void TrajectoryGenerator::sample(Motion& motion, SampledTrajectory& out) const {
   Vector3d held = Vector3d::Zero();
   const Vector3d* heldPtr = nullptr;
   Eigen::Matrix<double, 6, 1> w;
-  for (int k = 0; k < n; ++k) {
+  for (int j = 0; j < n; ++j) {
+    const int k = std::min(j * stride, full - 1);
     const double t = sampleTime(k);
     // A sample at a knot belongs to the segment it ends (the last one ends at T).
     int seg = motion.position().segmentAt(t);
@@ -281,12 +285,13 @@ void TrajectoryGenerator::sample(Motion& motion, SampledTrajectory& out) const {
       --seg;
       h = motion.segmentDuration();
     }
-    TrajectoryPoint& p = out.points[k];
+    TrajectoryPoint& p = out.points[j];
     p = motion.atSegment(seg, h, heldPtr);
-    if (canSwitch && k > 0 && motion.branchAt(t) * p.thrustAxis.dot(previousTarget) < 0.0) {
+    if (canSwitch && j > 0 && motion.branchAt(t) * p.thrustAxis.dot(previousTarget) < 0.0) {
       // The thrust direction reversed: switch branch where ‖α‖ is smallest in
-      // (t_{k−1}, t_k] (golden-section search), so the attitude stays continuous.
-      double lo = sampleTime(k - 1), hi = t;
+      // (t_prev, t_k] (golden-section search), so the attitude stays continuous.
+      const double tPrev = sampleTime(std::min((j - 1) * stride, full - 1));
+      double lo = tPrev, hi = t;
       const double r = 0.5 * (std::sqrt(5.0) - 1.0);
       for (int it = 0; it < 60 && hi - lo > 1e-9 * options_.horizon; ++it) {
         const double a = hi - r * (hi - lo), b = lo + r * (hi - lo);
@@ -296,7 +301,7 @@ void TrajectoryGenerator::sample(Motion& motion, SampledTrajectory& out) const {
           lo = a;
         }
       }
-      motion.switches_.push_back(std::max(0.5 * (lo + hi), std::nextafter(sampleTime(k - 1), t)));
+      motion.switches_.push_back(std::max(0.5 * (lo + hi), std::nextafter(tPrev, t)));
       p = motion.atSegment(seg, h, heldPtr);
     }
     previousTarget = motion.branchAt(t) * p.thrustAxis;
@@ -305,16 +310,16 @@ void TrajectoryGenerator::sample(Motion& motion, SampledTrajectory& out) const {
     heldPtr = &held;
     out.singular = out.singular || p.singular;
     w << p.wrench.torque, p.wrench.force;
-    out.allocationOk[k] = layout_.allocateInto(w, out.commands.col(k)) ? 1 : 0;
+    out.allocationOk[j] = layout_.allocateInto(w, out.commands.col(j)) ? 1 : 0;
   }
 }
 
 void TrajectoryGenerator::generate(const Eigen::Ref<const Eigen::Matrix3Xd>& positions,
                                    const std::vector<Matrix3d>& attitudes, Motion& motion,
-                                   SampledTrajectory& out) const {
+                                   SampledTrajectory& out, int stride) const {
   const bool both = flat_ && layout_.bidirectional() && options_.branch == Branch::Auto;
   fit(positions, attitudes, motion, options_.branch);
-  sample(motion, out);
+  sample(motion, out, stride);
   if (!both) {
     return;
   }
@@ -329,7 +334,7 @@ void TrajectoryGenerator::generate(const Eigen::Ref<const Eigen::Matrix3Xd>& pos
   Motion flipped;
   SampledTrajectory other;
   fit(positions, attitudes, flipped, Branch::Negative);
-  sample(flipped, other);
+  sample(flipped, other, stride);
   if (torqueIntegral(other) < torqueIntegral(out)) {
     motion = std::move(flipped);
     out = std::move(other);

@@ -148,14 +148,20 @@ class TrajectoryGenerator {
 
   /// fit() and sample the controls at the control step into `out` (reused storage).
   /// For Branch::Auto on a bidirectional layout both branches are sampled and the one
-  /// with the smaller ∫‖τ‖dt is kept.
+  /// with the smaller ∫‖τ‖dt is kept. `stride` > 1 samples only every stride-th control
+  /// sample t_0, t_s, t_2s, … and the last one, t_{n−1} = T (a subset of the full grid,
+  /// used to screen samples; see sample()).
   void generate(const Eigen::Ref<const Eigen::Matrix3Xd>& positions,
                 const std::vector<Eigen::Matrix3d>& attitudes, Motion& motion,
-                SampledTrajectory& out) const;
+                SampledTrajectory& out, int stride = 1) const;
 
   /// Samples a fitted motion (no search of the initial branch); records the branch
-  /// switches of a bidirectional layout in `motion`.
-  void sample(Motion& motion, SampledTrajectory& out) const;
+  /// switches of a bidirectional layout in `motion`. With `stride` > 1 only the samples
+  /// k = 0, s, 2s, … and n − 1 are taken; each is the full grid's sample at that time
+  /// except where the full grid's history differs: a held thrust axis (‖α‖ below the
+  /// coast threshold) is the one of the previous sample taken, and a thrust reversal is
+  /// located between the samples taken (the same switch when ‖α‖ has one minimum there).
+  void sample(Motion& motion, SampledTrajectory& out, int stride = 1) const;
 
   /// Equally spaced waypoints on the straight line from start to goal, with attitudes
   /// interpolated along the geodesic (the optimizer's initial mean, Algorithm 1 step 1).

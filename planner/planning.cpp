@@ -121,22 +121,44 @@ Metrics piecewiseMetrics(const TrajectoryGenerator& gen, const PlanPieces& pp) {
   return total;
 }
 
+// Screening (docs/engine.md, Planning): screen() evaluates a sample on every
+// kScreenStride-th control sample of each piece (and its last one), without collision
+// checks. Those samples are a subset of the full grid with the same values, so a bound
+// broken there is broken on the full grid: the sample is infeasible, and its screened
+// violation (the fractions and worst excesses over the screened samples) ranks it among
+// the infeasible ones. A sample that passes the screen is provisional, with the screened
+// cost; the optimizer calls evaluate() (the full grid with the swept collision check) for
+// those that can still enter the elite. Feasibility and the cost of every feasible sample
+// are those of the full evaluation.
+constexpr int kScreenStride = 8;
+
 class WaypointEvaluator final : public SampleEvaluator {
  public:
   WaypointEvaluator(const PlanningProblem& p, const TrajectoryGenerator& g,
                     const AttitudePhases& phases, const AccelerationBounds& a)
       : problem_(p), gen_(g), phases_(phases), accel_(a) {}
 
+  Evaluation screen(const Eigen::VectorXd& z) override {
+    decodeWaypoints(z, positions_, attitudes_);
+    gen_.generate(positions_, attitudes_, motion_, traj_, kScreenStride);
+    const PlanPieces coarse = pieces(kScreenStride);
+    Evaluation e = score(problem_, gen_, coarse, piecewiseMetrics(gen_, coarse), accel_, false);
+    if (e.violation <= 0.0) {
+      e.provisional = true;
+    }
+    return e;
+  }
+
   Evaluation evaluate(const Eigen::VectorXd& z) override {
     decodeWaypoints(z, positions_, attitudes_);
     gen_.generate(positions_, attitudes_, motion_, traj_);
     const PlanPieces pp = pieces();
     const Metrics m = piecewiseMetrics(gen_, pp);
-    return score(problem_, gen_, pp, m, accel_);
+    return score(problem_, gen_, pp, m, accel_, true);
   }
 
   // Samples the phases of the motion just generated into traj_ and lists the pieces.
-  PlanPieces pieces() {
+  PlanPieces pieces(int stride = 1) {
     PlanPieces pp;
     if (!phases_.active()) {
       pp.pieces[0] = &traj_;
@@ -144,8 +166,8 @@ class WaypointEvaluator final : public SampleEvaluator {
       return pp;
     }
     phases_.fit(traj_.points.front(), traj_.points.back(), curves_);
-    phases_.sampleStart(curves_, start_);
-    phases_.sampleEnd(curves_, end_);
+    phases_.sampleStart(curves_, start_, stride);
+    phases_.sampleEnd(curves_, end_, stride);
     pp.pieces = {&start_, &traj_, &end_};
     pp.count = 3;
     return pp;
@@ -157,7 +179,7 @@ class WaypointEvaluator final : public SampleEvaluator {
 
   static Evaluation score(const PlanningProblem& problem, const TrajectoryGenerator& gen,
                           const PlanPieces& pieces, const Metrics& m,
-                          const AccelerationBounds& accel) {
+                          const AccelerationBounds& accel, bool collisions) {
     const auto n = static_cast<double>(pieces.pointCount());
     const PlanningConstraints& c = problem.constraints;
     const double maxRate = std::min(c.maxRate, gen.layout().maxRate());
@@ -199,7 +221,7 @@ class WaypointEvaluator final : public SampleEvaluator {
     }
     violation += (rateBad + speedBad + coneBad) / n + rateExcess + speedExcess + coneExcess;
     // Collision checks are the expensive part: only for samples that pass the rest.
-    if (violation <= 0.0 && problem.collision) {
+    if (collisions && violation <= 0.0 && problem.collision) {
       const TrajectoryPoint& front = pieces.pieces[0]->points.front();
       const double fext =
           problem.environment.model == Environment::Model::None
