@@ -3,6 +3,7 @@
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/sphere.h>
+#include <fcl/math/bv/OBB.h>
 #include <fcl/math/bv/OBBRSS.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
@@ -399,6 +400,10 @@ struct Obstacle {
   std::string name;
   Kind kind = Kind::Box;
   std::shared_ptr<const fcl::CollisionGeometryd> geometry;
+  // For the boolean overlap test (intersects()): the same shape; for meshes the triangles
+  // in an OBB tree, for which FCL bounds the grown vehicle box directly (with OBBRSS it
+  // fits a box to the box's vertices on every call: measured 12 % of a crater plan).
+  std::shared_ptr<const fcl::CollisionGeometryd> overlapGeometry;
   fcl::Transform3d tf = fcl::Transform3d::Identity();
   Matrix3d rotation = Matrix3d::Identity();
   Vector3d position = Vector3d::Zero();
@@ -632,6 +637,14 @@ void CollisionWorld::addMesh(const std::string& name, const TriangleMesh& mesh,
     throw InvalidInput(f + ".mesh", "FCL could not build a BVH from it");
   }
   model->computeLocalAABB();
+  auto overlap = std::make_shared<fcl::BVHModel<fcl::OBBd>>();
+  if (overlap->beginModel(static_cast<int>(tris.size()), static_cast<int>(mesh.vertices.size())) !=
+          fcl::BVH_OK ||
+      overlap->addSubModel(mesh.vertices, tris) != fcl::BVH_OK ||
+      overlap->endModel() != fcl::BVH_OK) {
+    throw InvalidInput(f + ".mesh", "FCL could not build a BVH from it");
+  }
+  overlap->computeLocalAABB();
 
   AlignedBox3d box;
   for (const Vector3i& t : mesh.triangles) {
@@ -651,6 +664,7 @@ void CollisionWorld::addMesh(const std::string& name, const TriangleMesh& mesh,
   o.name = name;
   o.kind = Kind::Mesh;
   o.geometry = std::move(model);
+  o.overlapGeometry = std::move(overlap);
   o.rotation = rotation;
   o.position = position;
   o.triangles = mesh.triangles.size();
@@ -692,7 +706,8 @@ bool CollisionWorld::intersects(const Eigen::Matrix3d& R, const Eigen::Vector3d&
     }
     const fcl::CollisionRequestd req;  // boolean: one contact, no contact data
     fcl::CollisionResultd res;
-    fcl::collide(&grown, tf, o.geometry.get(), o.tf, req, res);
+    fcl::collide(&grown, tf, o.overlapGeometry ? o.overlapGeometry.get() : o.geometry.get(), o.tf,
+                 req, res);
     if (res.isCollision()) {
       return true;
     }
