@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 #include <stop_token>
 #include <thread>
@@ -412,4 +413,68 @@ TEST(CrossEntropy, BadSettingsAndProblemsThrowNamingTheField) {
   EXPECT_EQ(fieldOf([&] { ce.run(p); }), "problem.make_evaluator");
   p.makeEvaluator = [] { return std::unique_ptr<planner::SampleEvaluator>(); };
   EXPECT_EQ(fieldOf([&] { ce.run(p); }), "problem.make_evaluator");
+}
+
+namespace {
+
+// Screens with the exact cost (provisional for z₀ ≥ −1, else infeasible with the same
+// violation evaluate() gives); evaluate() is the constrained quadratic and counts calls.
+class ScreenedQuadratic final : public planner::SampleEvaluator {
+ public:
+  explicit ScreenedQuadratic(std::atomic<int>* fullCalls) : fullCalls_(fullCalls) {}
+  static Evaluation exact(const VectorXd& z) {
+    Evaluation e = quadratic10(z);
+    e.violation = z[0] < -1.0 ? -1.0 - z[0] : 0.0;
+    return e;
+  }
+  Evaluation screen(const VectorXd& z) override {
+    Evaluation e = exact(z);
+    e.provisional = e.violation <= 0.0;
+    return e;
+  }
+  Evaluation evaluate(const VectorXd& z) override {
+    ++*fullCalls_;
+    return exact(z);
+  }
+
+ private:
+  std::atomic<int>* fullCalls_;
+};
+
+}  // namespace
+
+TEST(CrossEntropy, ScreenedSamplesAreEvaluatedInCostOrderOnlyUntilTheEliteIsFull) {
+  CrossEntropySettings s;
+  s.samples = 200;
+  s.maxIterations = 8;
+  s.klTolerance = 0.0;
+  s.seed = 5;
+  auto run = [&](bool screened, int threads, std::atomic<int>& calls) {
+    CrossEntropySettings t = s;
+    t.threads = threads;
+    CrossEntropyProblem p = makeProblem(10, 2.0, ScreenedQuadratic::exact);
+    if (screened) {
+      p.makeEvaluator = [&calls]() -> std::unique_ptr<planner::SampleEvaluator> {
+        return std::make_unique<ScreenedQuadratic>(&calls);
+      };
+    }
+    return CrossEntropyOptimizer(t).run(p);
+  };
+  std::atomic<int> plainCalls{0}, oneCalls{0}, twoCalls{0};
+  const auto plain = run(false, 2, plainCalls);
+  const auto one = run(true, 1, oneCalls);
+  const auto two = run(true, 2, twoCalls);
+  // The screened cost is exact here, so the elite, and so every iteration, is the same.
+  ASSERT_TRUE(plain.feasible());
+  EXPECT_EQ(one.bestZ, plain.bestZ);
+  EXPECT_EQ(one.best.cost, plain.best.cost);
+  EXPECT_EQ(two.bestZ, one.bestZ);
+  EXPECT_EQ(oneCalls.load(), twoCalls.load());
+  for (std::size_t j = 0; j < plain.statistics.size(); ++j) {
+    EXPECT_EQ(one.statistics[j].eliteThreshold, plain.statistics[j].eliteThreshold) << j;
+  }
+  // Only the samples needed for the elite (⌈ρN⌉ = 20, batches of at least 16) were
+  // evaluated in full: far fewer than the 8 × 200 screened.
+  EXPECT_LE(oneCalls.load(), 8 * 40);
+  EXPECT_GE(oneCalls.load(), 8 * 20);
 }
