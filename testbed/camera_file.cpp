@@ -321,11 +321,16 @@ CameraModel parseCameraText(std::string text, const std::string& path, CameraFil
 
 CameraModel parseCameraFile(std::string text, const std::string& path, CameraFileFormat* format) {
   // OpenCV's FileStorage throws cv::Exception from its accessors for some malformed
-  // documents (e.g. a root that is not a map): every one becomes a CameraFileError.
+  // documents (e.g. a root that is not a map), and std::length_error for a garbled
+  // string length: every one becomes a CameraFileError.
   try {
     return parseCameraText(std::move(text), path, format);
+  } catch (const CameraFileError&) {
+    throw;
   } catch (const cv::Exception& e) {
     throw CameraFileError(path, "not a valid YAML camera file (" + e.err + ")");
+  } catch (const std::exception& e) {
+    throw CameraFileError(path, std::string("not a valid YAML camera file (") + e.what() + ")");
   }
 }
 

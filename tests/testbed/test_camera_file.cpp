@@ -260,12 +260,15 @@ TEST(CameraFile, FuzzRegressionCorruptMatrixSizeIsRefused) {
 
 // Found by fuzz_calibration_yaml: a document OpenCV parses into something other than a
 // map made FileStorage::operator[] throw cv::Exception out of readCameraFile.
+// And one whose garbled bytes make OpenCV throw std::length_error.
 TEST(CameraFile, FuzzRegressionBrokenDocumentIsACameraFileError) {
-  const std::string path = std::string(CUBEPLAN_TEST_DATA) + "/fuzz/camera-broken-document.yml";
-  try {
-    (void)tb::readCameraFile(path);
-    FAIL() << "accepted";
-  } catch (const tb::CameraFileError& e) {
-    EXPECT_EQ(std::string(e.what()).rfind(path + ": ", 0), 0u) << e.what();
+  for (const char* name : {"camera-broken-document.yml", "camera-garbled-string.yml"}) {
+    const std::string path = std::string(CUBEPLAN_TEST_DATA) + "/fuzz/" + name;
+    try {
+      (void)tb::readCameraFile(path);
+      ADD_FAILURE() << "accepted " << name;
+    } catch (const tb::CameraFileError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(path + ": ", 0), 0u) << e.what();
+    }
   }
 }
