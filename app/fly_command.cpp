@@ -19,6 +19,7 @@
 #include "scene/atomic_file.hpp"
 #include "scene/scenario.hpp"
 #include "testbed/ground_station.hpp"
+#include "testbed/minimum_thrust_modulator.hpp"
 
 namespace cubeplan::app {
 
@@ -46,6 +47,7 @@ struct Goal {
   bool hasTheta = false;
   double positionTolerance = 0.01;
   double velocityTolerance = 0.001;
+  std::vector<double> minimumThrust;  ///< N per fan, of the scenario's thruster layout
 };
 
 // The goal of plan.json's scenario in table coordinates (the table frame is the engine's
@@ -73,6 +75,7 @@ std::optional<Goal> readGoal(const std::filesystem::path& dir) {
   }
   out.positionTolerance = g.positionTolerance;
   out.velocityTolerance = g.velocityTolerance;
+  out.minimumThrust = testbed::minimumThrusts(loaded.scenario.vehicle.layout());
   return out;
 }
 
@@ -146,9 +149,22 @@ int runTestbedFly(const FlyOptions& o) {
   const std::filesystem::path dir(o.dir);
   const std::filesystem::path out =
       o.outDir.empty() ? dir / "flight" : std::filesystem::path(o.outDir);
-  const auto source = std::make_shared<lk::SequenceCommandSource>(
-      lk::SequenceCommandSource::fromCommandsCsv(readFile(dir / "commands.csv")));
   const std::optional<Goal> goal = readGoal(dir);
+  // Fans give no thrust below their minimum: sub-minimum set-points are flown as impulse
+  // (testbed/minimum_thrust_modulator.hpp), the minimum from plan.json's thruster layout.
+  auto source = std::make_shared<lk::SequenceCommandSource>(
+      lk::SequenceCommandSource::fromCommandsCsv(readFile(dir / "commands.csv")));
+  if (goal && std::any_of(goal->minimumThrust.begin(), goal->minimumThrust.end(),
+                          [](double m) { return m > 0.0; })) {
+    try {
+      source->modulateMinimumThrust(goal->minimumThrust);
+    } catch (const planner::InvalidInput&) {
+      throw planner::InvalidInput((dir / "commands.csv").string(),
+                                  std::to_string(source->fanCount()) +
+                                      " fan columns, but plan.json's layout has " +
+                                      std::to_string(goal->minimumThrust.size()) + " thrusters");
+    }
+  }
   std::pair<std::string, std::uint16_t> address;
   try {
     address = lk::parseHostPort(o.connect);

@@ -15,6 +15,7 @@
 #include "planner/errors.hpp"
 #include "planner/export.hpp"
 #include "planner/planned_motion.hpp"
+#include "testbed/minimum_thrust_modulator.hpp"
 
 namespace cubeplan::testbed::link {
 
@@ -75,7 +76,8 @@ SequenceCommandSource::SequenceCommandSource(std::vector<double> times,
   period_ = times_[1] - times_[0];
 }
 
-SequenceCommandSource SequenceCommandSource::fromCommandsCsv(const std::string& text) {
+SequenceCommandSource SequenceCommandSource::fromCommandsCsv(
+    const std::string& text, const std::vector<double>& minimumThrust) {
   std::istringstream in(text);
   std::string line;
   if (!std::getline(in, line)) {
@@ -145,12 +147,41 @@ SequenceCommandSource SequenceCommandSource::fromCommandsCsv(const std::string& 
   if (times.size() < 2) {
     throw planner::InvalidInput("commands.csv", "needs at least two rows");
   }
-  return SequenceCommandSource(std::move(times), std::move(thrust));
+  SequenceCommandSource source(std::move(times), std::move(thrust));
+  if (!minimumThrust.empty()) {
+    source.modulateMinimumThrust(minimumThrust);
+  }
+  return source;
 }
 
-SequenceCommandSource SequenceCommandSource::fromPlannedMotion(const planner::PlannedMotion& motion,
-                                                               double rate) {
-  return fromCommandsCsv(planner::commandsCsv(motion, rate));
+SequenceCommandSource SequenceCommandSource::fromPlannedMotion(
+    const planner::PlannedMotion& motion, double rate, const std::vector<double>& minimumThrust) {
+  return fromCommandsCsv(planner::commandsCsv(motion, rate), minimumThrust);
+}
+
+void SequenceCommandSource::modulateMinimumThrust(const std::vector<double>& minimum) {
+  if (minimum.size() != fanCount()) {
+    throw planner::InvalidInput("minimum_thrust", std::to_string(minimum.size()) + " values for " +
+                                                      std::to_string(fanCount()) + " fans");
+  }
+  constexpr double kUnit = 1e-5;  // N per set-point count (0.01 mN)
+  MinimumThrustModulator modulator(minimum, std::vector<double>(minimum.size(), 65535 * kUnit),
+                                   period_);
+  std::vector<double> n(fanCount());
+  for (std::size_t k = 0; k + 1 < times_.size(); ++k) {
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      n[i] = kUnit * thrust_[k][i];
+    }
+    const std::vector<double> u = modulator.next(n, times_[k + 1] - times_[k]);
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      // Up to the next count when rounding would take a firing fan below its minimum.
+      double c = std::round(u[i] / kUnit);
+      if (u[i] > 0.0 && c * kUnit < minimum[i]) {
+        c = std::ceil(minimum[i] / kUnit - 1e-9);
+      }
+      thrust_[k][i] = static_cast<std::uint16_t>(std::clamp(c, 0.0, 65535.0));
+    }
+  }
 }
 
 std::optional<std::vector<std::uint16_t>> SequenceCommandSource::next(double t,

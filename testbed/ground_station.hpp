@@ -48,9 +48,22 @@ class SequenceCommandSource final : public CommandSource {
   /// From the text of a commands.csv (`t,force_x,…,torque_z,<fan names…>`, fan columns in
   /// N): throws planner::InvalidInput("commands.csv", …) naming the line for malformed
   /// rows, a negative thrust, one above 0.65535 N, or fewer than two rows.
-  static SequenceCommandSource fromCommandsCsv(const std::string& text);
-  /// From a plan in memory, sampled at `rate` Hz (as commands.csv is written).
-  static SequenceCommandSource fromPlannedMotion(const planner::PlannedMotion& motion, double rate);
+  /// `minimumThrust` (N, one per fan, e.g. minimumThrusts(layout)): when given, the rows are
+  /// modulated for it (see modulateMinimumThrust).
+  static SequenceCommandSource fromCommandsCsv(const std::string& text,
+                                               const std::vector<double>& minimumThrust = {});
+  /// From a plan in memory, sampled at `rate` Hz (as commands.csv is written); modulated
+  /// for `minimumThrust` when given.
+  static SequenceCommandSource fromPlannedMotion(const planner::PlannedMotion& motion, double rate,
+                                                 const std::vector<double>& minimumThrust = {});
+  /// Rewrites the rows for fans that give no thrust below `minimum` (N, one per fan): each
+  /// row's set-points pass through a MinimumThrustModulator over the row's duration, so a
+  /// sub-minimum set-point is accumulated as impulse and flown as one row at the minimum
+  /// once half a row's worth has built up. Each fan's impulse over the sequence stays within
+  /// one minimum impulse bit (min × row duration) of the commanded; no set-point is left in
+  /// (0, min). Throws planner::InvalidInput("minimum_thrust", …) for a count other than
+  /// fanCount() or a negative value.
+  void modulateMinimumThrust(const std::vector<double>& minimum);
   double period() const override { return period_; }
   std::optional<std::vector<std::uint16_t>> next(double t,
                                                  const std::optional<State>& latest) override;

@@ -78,6 +78,7 @@ RecedingHorizonPlanner::RecedingHorizonPlanner(planner::PlanningProblem problem,
                                                RecedingHorizonSettings settings)
     : problem_(std::move(problem)), settings_(settings) {
   settings_.validate();
+  modulator_ = MinimumThrustModulator::forLayout(problem_.layout, settings_.period);
   problem_.planar = true;
   openLoop_ = planner::plan(problem_);
   if (openLoop_.status != planner::PlanStatus::Planned || !openLoop_.timeline) {
@@ -158,23 +159,8 @@ std::vector<double> RecedingHorizonPlanner::cycle(double t, const planner::State
     report->feasible = feasible;
     report->replanSeconds = std::chrono::duration<double>(Clock::now() - started).count();
   }
-  std::vector<double> u = commandAt(t);
-  const auto& thrusters = problem_.layout.thrusters();
-  balance_.resize(thrusters.size(), 0.0);
-  const double dt = settings_.period;
-  for (std::size_t i = 0; i < thrusters.size() && i < u.size(); ++i) {
-    const double min = thrusters[i].minThrust;
-    balance_[i] += u[i] * dt;
-    if (u[i] >= min) {
-      balance_[i] -= u[i] * dt;
-    } else if (balance_[i] >= 0.5 * min * dt) {
-      u[i] = min;  // one minimum-thrust period once half of it has built up
-      balance_[i] -= min * dt;
-    } else {
-      u[i] = 0.0;
-    }
-  }
-  return u;
+  const std::vector<double> u = commandAt(t);
+  return modulator_.next(u);
 }
 
 // ---------------------------------------------------------------------------------------

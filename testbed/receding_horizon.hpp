@@ -11,6 +11,7 @@
 #include "planner/planar.hpp"
 #include "planner/planning.hpp"
 #include "scene/scenario.hpp"
+#include "testbed/minimum_thrust_modulator.hpp"
 #include "testbed/puck_sim.hpp"
 
 /// Real-time re-planning on the air table (paper §VII: a new plan every 50 ms, flown with no
@@ -59,11 +60,11 @@ struct CycleReport {
 /// feasible plan is found (or the estimate is rejected, e.g. touching an obstacle), the
 /// previous plan is kept. The command for the next period is the exact mean body wrench of
 /// the plan over that period, allocated to the fans (zero-order hold at 20 Hz), then
-/// modulated for the fans' minimum thrust: a command below a fan's minimum is accumulated as
-/// impulse and fired as one period at the minimum once a period's worth has built up (first
-/// order sigma–delta), so every fan delivers its commanded impulse to within one minimum
-/// impulse bit instead of dropping it (the simulator, like the hardware, gives no thrust
-/// below the minimum).
+/// modulated for the fans' minimum thrust (MinimumThrustModulator): a command below a fan's
+/// minimum is accumulated as impulse and fired as one period at the minimum once half a
+/// period's worth has built up (first order sigma–delta), so every fan delivers its
+/// commanded impulse to within one minimum impulse bit instead of dropping it (the
+/// simulator, like the hardware, gives no thrust below the minimum).
 ///
 /// Final approach: once less than minimumHorizon remains, the horizon stays at
 /// minimumHorizon and the goal moves on with the goal velocity (goal + v_g (t + H − T)):
@@ -97,7 +98,7 @@ class RecedingHorizonPlanner {
   std::shared_ptr<const planner::PlannedMotion> current_;
   double currentStart_ = 0.0;
   std::uint64_t cycles_ = 0;
-  std::vector<double> balance_;  // per fan: commanded impulse not yet delivered, N·s
+  MinimumThrustModulator modulator_{{}, {}, 1.0};  // the fans' minimum thrust
 };
 
 /// Velocity and pose estimate from noisy pose samples: a Kalman filter per axis (x, y, θ)

@@ -14,6 +14,7 @@
 
 #include "scene/scenario.hpp"
 #include "testbed/ground_station.hpp"
+#include "testbed/minimum_thrust_modulator.hpp"
 #include "testbed/puck_plant.hpp"
 #include "testbed/vehicle_link.hpp"
 
@@ -418,15 +419,24 @@ PuckState executeDirect(const PuckConfig& config, const PuckState& start,
 }  // namespace
 
 // A real air-table plan (`cubeplan-cli plan airtable-docking`) flown open loop through the
-// link in simulation, lock-step. The tolerance `cubeplan-cli replay` reports for the plan
-// (the goal's position tolerance; replay itself ends micrometres from the goal) plus what
-// the 50 ms fan lag explains bounds the flight's final error at the end of the commands.
-// The lag allowance is measured, not assumed: the same commands executed directly on the
-// puck with and without the lag, the difference of their end positions. The fans' 1 mN
-// dead band (a set-point below it gives no thrust) is a separate effect: with it, as
-// cubeplan-testbed-sim flies by default, this fuel-optimal plan (most set-points below
-// 1 mN) misses by what the same direct execution with the dead band predicts; that flight
-// goes through the real programs (`testbed fly` against `cubeplan-testbed-sim`).
+// link in simulation, lock-step, against the default simulated vehicle (cubeplan-testbed-sim's
+// puck: 50 ms fan lag, 1 mN minimum thrust, a set-point below it gives no thrust). Most of
+// this fuel-optimal plan's set-points are below 1 mN: flown as they are, the plan misses its
+// goal by 0.88 m (printed below as "unmodulated"). The ground therefore flies them
+// modulated for the fans' minimum (MinimumThrustModulator: sub-minimum set-points are
+// accumulated as impulse and flown as one 100 ms row at 1 mN). The final error at the end of
+// the commands is bounded by the tolerance `cubeplan-cli replay` reports for the plan (the
+// goal's position tolerance, 0.01 m; replay itself ends micrometres from the goal) plus two
+// measured allowances, each from the same commands executed directly on the puck (no link):
+// - modulation: the modulated commands on the ideal puck (no lag) against the plan's own
+//   commands on it (the replay): the impulse is kept to within one minimum impulse bit
+//   (1 mN × 0.1 s) per fan, but part of it is delivered later than commanded;
+// - lag: the modulated commands on the default puck against the ideal one.
+// Measured (RelWithDebInfo, --threads 1): the plan's own commands on the ideal puck end
+// 2.8 mm from the goal (the 0.01 mN quantum; replay 3.3 µm); modulation 3.0 mm, lag 0.11 mm,
+// so the bound is 13.1 mm; flown through the link 5.5 mm from the goal (within the goal's
+// tolerance alone), 2·10⁻¹⁵ m from the direct execution, and `testbed fly` against
+// cubeplan-testbed-sim the same 5.5 mm. Unmodulated on the same puck: 0.88 m.
 TEST(LinkAcceptance, AnAirTablePlanFlownOpenLoopEndsWithinReplaysToleranceAndTheLag) {
   const auto dir =
       std::filesystem::temp_directory_path() / ("cubeplan-fly-plan-" + std::to_string(getpid()));
@@ -446,29 +456,37 @@ TEST(LinkAcceptance, AnAirTablePlanFlownOpenLoopEndsWithinReplaysToleranceAndThe
             2)
       << replayed;
 
-  const auto commands = std::make_shared<SequenceCommandSource>(
-      SequenceCommandSource::fromCommandsCsv(readText(dir / "commands.csv")));
   const auto loaded = cubeplan::scene::loadBuiltinScenario("airtable-docking");
   const auto& sc = loaded.scenario;
+  const std::string csv = readText(dir / "commands.csv");
+  const SequenceCommandSource plain = SequenceCommandSource::fromCommandsCsv(csv);
+  const auto commands = std::make_shared<SequenceCommandSource>(
+      SequenceCommandSource::fromCommandsCsv(csv, minimumThrusts(sc.vehicle.layout())));
   const PuckState start{sc.start.x.x(), sc.start.x.y(), 0, 0, 0, 0};
   const Eigen::Vector2d goal(sc.goal.position.x(), sc.goal.position.y());
   const auto missOf = [&](const PuckState& s) {
     return std::hypot(s.x - goal.x(), s.y - goal.y());
   };
+  const auto apart = [](const PuckState& a, const PuckState& b) {
+    return std::hypot(a.x - b.x, a.y - b.y);
+  };
 
-  // The lag-only puck: the default simulated vehicle without the dead band.
-  PuckConfig lagged = defaultPuckConfig();
-  for (Fan& f : lagged.fans) {
+  // The default simulated vehicle, and the ideal one (no lag, no minimum).
+  const PuckConfig puckDefault = defaultPuckConfig();
+  PuckConfig ideal = puckDefault;
+  ideal.fanTimeConstant = 0;
+  for (Fan& f : ideal.fans) {
     f.minThrust = 0;
   }
-  PuckConfig ideal = lagged;
-  ideal.fanTimeConstant = 0;
-  const PuckState withLag = executeDirect(lagged, start, *commands);
-  const PuckState noLag = executeDirect(ideal, start, *commands);
-  const double lagAllowance = std::hypot(withLag.x - noLag.x, withLag.y - noLag.y);
+  const PuckState replay = executeDirect(ideal, start, plain);
+  const PuckState modulatedIdeal = executeDirect(ideal, start, *commands);
+  const PuckState direct = executeDirect(puckDefault, start, *commands);
+  const PuckState unmodulated = executeDirect(puckDefault, start, plain);
+  const double modulationAllowance = apart(modulatedIdeal, replay);
+  const double lagAllowance = apart(direct, modulatedIdeal);
 
-  // Flown through the link (in process, lock-step) against the lag-only puck.
-  PuckPlant plant({PuckSimulator(lagged, start)});
+  // Flown through the link (in process, lock-step) against the default puck.
+  PuckPlant plant({PuckSimulator(puckDefault, start)});
   VehicleServerOptions vo;
   vo.lockstep = true;
   VehicleServer server(plant, vo);
@@ -499,26 +517,32 @@ TEST(LinkAcceptance, AnAirTablePlanFlownOpenLoopEndsWithinReplaysToleranceAndThe
   }
   ASSERT_TRUE(flown.has_value());
   const double flownMiss = std::hypot(flown->x - goal.x(), flown->y - goal.y());
-  const double vsDirect = std::hypot(flown->x - withLag.x, flown->y - withLag.y);
+  const double vsDirect = std::hypot(flown->x - direct.x, flown->y - direct.y);
+  const double bound = replayTolerance + lagAllowance + modulationAllowance;
   std::printf(
-      "airtable-docking open loop through the link: %.3e m from the goal; replay %.3e m "
-      "(tolerance %g m); the 50 ms fan lag explains %.3e m (lag-free %.3e m, lagged %.3e m "
-      "from the goal); %.3e m from the lagged direct execution\n",
-      flownMiss, replayError, replayTolerance, lagAllowance, missOf(noLag), missOf(withLag),
-      vsDirect);
+      "airtable-docking open loop through the link, default puck (1 mN minimum), modulated: "
+      "%.3e m from the goal (bound %.3e m); replay %.3e m (tolerance %g m), the ideal puck %.3e m; "
+      "the modulation "
+      "explains %.3e m, the 50 ms fan lag %.3e m; %.3e m from the direct execution; "
+      "unmodulated on the same puck: %.3e m\n",
+      flownMiss, bound, replayError, replayTolerance, missOf(replay), modulationAllowance,
+      lagAllowance, vsDirect, missOf(unmodulated));
   EXPECT_LT(replayError, replayTolerance);
-  // The lag-free puck is the replay: the same commands, ideal fans (0.01 mN quantum).
-  EXPECT_LT(missOf(noLag), replayTolerance);
-  EXPECT_LE(flownMiss, replayTolerance + lagAllowance);
-  // Against the lagged direct execution: the link adds at most one 10 ms lock-step of
-  // timing (|v| ≤ 0.1 m/s for 10 ms is 1 mm; the plan is far slower).
+  // The ideal puck is the replay: the same commands, ideal fans (0.01 mN quantum).
+  EXPECT_LT(missOf(replay), replayTolerance);
+  EXPECT_LE(flownMiss, bound);
+  // Against the direct execution: the link adds at most one 10 ms lock-step of timing
+  // (|v| ≤ 0.1 m/s for 10 ms is 1 mm; the plan is far slower).
   EXPECT_LT(vsDirect, 1e-3);
   RecordProperty("final_error_m", std::to_string(flownMiss));
   RecordProperty("replay_error_m", std::to_string(replayError));
   RecordProperty("replay_tolerance_m", std::to_string(replayTolerance));
   RecordProperty("lag_allowance_m", std::to_string(lagAllowance));
+  RecordProperty("modulation_allowance_m", std::to_string(modulationAllowance));
+  RecordProperty("unmodulated_error_m", std::to_string(missOf(unmodulated)));
 
-  // The programs a user runs, with the default simulated vehicle (1 mN dead band).
+  // The programs a user runs: `testbed fly` (the minimum from plan.json's layout) against
+  // cubeplan-testbed-sim with its default vehicle.
   SimProcess sim(
       {"--lockstep", "--start", std::to_string(start.x) + "," + std::to_string(start.y) + ",0"});
   ASSERT_GT(sim.pid, 0);
@@ -527,18 +551,15 @@ TEST(LinkAcceptance, AnAirTablePlanFlownOpenLoopEndsWithinReplaysToleranceAndThe
                                                " --connect 127.0.0.1:" + std::to_string(sim.port) +
                                                " --lockstep --out " + out,
                                            code);
-  const PuckState deadBand = executeDirect(defaultPuckConfig(), start, *commands);
   const std::string summary = readText(std::filesystem::path(out) / "summary.json");
   const auto key = summary.find("\"final_position_error_m\": ");
   ASSERT_NE(key, std::string::npos) << flownText;
   const double cliMiss = std::strtod(summary.c_str() + key + 26, nullptr);
-  std::printf(
-      "with the 1 mN dead band (cubeplan-testbed-sim, testbed fly): %.3e m from the goal; the "
-      "same commands directly on that puck: %.3e m\n",
-      cliMiss, missOf(deadBand));
-  EXPECT_NEAR(cliMiss, missOf(deadBand), 2e-3) << flownText;
+  std::printf("cubeplan-testbed-sim, testbed fly: %.3e m from the goal\n", cliMiss);
+  EXPECT_NEAR(cliMiss, missOf(direct), 2e-3) << flownText;
+  EXPECT_LE(cliMiss, bound + 1e-3) << flownText;
   EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(out) / "tracking.csv"));
   EXPECT_NE(summary.find("tracking_position_error_rms_m"), std::string::npos);
-  RecordProperty("dead_band_final_error_m", std::to_string(cliMiss));
+  RecordProperty("cli_final_error_m", std::to_string(cliMiss));
   std::filesystem::remove_all(dir);
 }

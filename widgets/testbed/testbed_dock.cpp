@@ -24,6 +24,7 @@
 #include <thread>
 
 #include "planner/planned_motion.hpp"
+#include "testbed/minimum_thrust_modulator.hpp"
 
 namespace cubeplan::widgets {
 
@@ -461,8 +462,9 @@ void TestbedDock::flyPlan() {
     return;
   }
   try {
-    auto flown = std::make_shared<lk::SequenceCommandSource>(
-        lk::SequenceCommandSource::fromPlannedMotion(*plan_, kFlyRate));
+    auto flown =
+        std::make_shared<lk::SequenceCommandSource>(lk::SequenceCommandSource::fromPlannedMotion(
+            *plan_, kFlyRate, testbed::minimumThrusts(plan_->layout())));
     source_ = std::make_shared<lk::SequenceCommandSource>(*flown);
     if (lastState_ && lastState_->thrust.size() != flown->fanCount()) {
       setMessage(tr("Cannot fly: the plan has %1 fans, the vehicle %2")
