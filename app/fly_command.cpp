@@ -44,6 +44,7 @@ std::string readFile(const std::filesystem::path& p) {
 
 struct Goal {
   double x = 0, y = 0, theta = 0;
+  double vx = 0, vy = 0;  ///< the goal velocity (a docking goal arrives moving)
   bool hasTheta = false;
   double positionTolerance = 0.01;
   double velocityTolerance = 0.001;
@@ -67,6 +68,8 @@ std::optional<Goal> readGoal(const std::filesystem::path& dir) {
   Goal out;
   out.x = g.position.x();
   out.y = g.position.y();
+  out.vx = g.velocity.x();
+  out.vy = g.velocity.y();
   if (g.orientation) {
     const Eigen::Quaterniond q = *g.orientation;
     out.theta = std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()),
@@ -405,9 +408,10 @@ int runTestbedFly(const FlyOptions& o) {
   bool reached = true;
   if (goal) {
     const double dp = std::hypot(last.x - goal->x, last.y - goal->y);
-    const double dv = std::hypot(last.vx, last.vy);
+    const double dv = std::hypot(last.vx - goal->vx, last.vy - goal->vy);
     summary["final_position_error_m"] = dp;
-    summary["final_speed_mps"] = dv;
+    summary["final_speed_mps"] = std::hypot(last.vx, last.vy);
+    summary["final_velocity_error_mps"] = dv;
     if (goal->hasTheta) {
       summary["final_attitude_error_deg"] =
           std::abs(wrapAngle(last.theta - goal->theta)) * 180 / std::numbers::pi;

@@ -433,7 +433,7 @@ PuckState executeDirect(const PuckConfig& config, const PuckState& start,
 //   (1 mN × 0.1 s) per fan, but part of it is delivered later than commanded;
 // - lag: the modulated commands on the default puck against the ideal one.
 // Measured (RelWithDebInfo, --threads 1): the plan's own commands on the ideal puck end
-// 2.8 mm from the goal (the 0.01 mN quantum; replay 3.3 µm); modulation 3.0 mm, lag 0.11 mm,
+// 3.0 mm from the goal (the 0.01 mN quantum; replay 3.3 µm); modulation 3.0 mm, lag 0.11 mm,
 // so the bound is 13.1 mm; flown through the link 5.5 mm from the goal (within the goal's
 // tolerance alone), 2·10⁻¹⁵ m from the direct execution, and `testbed fly` against
 // cubeplan-testbed-sim the same 5.5 mm. Unmodulated on the same puck: 0.88 m.
@@ -556,6 +556,8 @@ TEST(LinkAcceptance, AnAirTablePlanFlownOpenLoopEndsWithinReplaysToleranceAndThe
   ASSERT_NE(key, std::string::npos) << flownText;
   const double cliMiss = std::strtod(summary.c_str() + key + 26, nullptr);
   std::printf("cubeplan-testbed-sim, testbed fly: %.3e m from the goal\n", cliMiss);
+  // Exit 0: the goal reached, position and velocity (against the goal's 2 mm/s contact speed).
+  EXPECT_EQ(code, 0) << flownText;
   EXPECT_NEAR(cliMiss, missOf(direct), 2e-3) << flownText;
   EXPECT_LE(cliMiss, bound + 1e-3) << flownText;
   EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(out) / "tracking.csv"));
