@@ -19,6 +19,7 @@
 #include "scene/atomic_file.hpp"
 #include "scene/scenario.hpp"
 #include "testbed/ground_station.hpp"
+#include "testbed/minimum_thrust_modulator.hpp"
 
 namespace cubeplan::app {
 
@@ -43,9 +44,11 @@ std::string readFile(const std::filesystem::path& p) {
 
 struct Goal {
   double x = 0, y = 0, theta = 0;
+  double vx = 0, vy = 0;  ///< the goal velocity (a docking goal arrives moving)
   bool hasTheta = false;
   double positionTolerance = 0.01;
   double velocityTolerance = 0.001;
+  std::vector<double> minimumThrust;  ///< N per fan, of the scenario's thruster layout
 };
 
 // The goal of plan.json's scenario in table coordinates (the table frame is the engine's
@@ -65,6 +68,8 @@ std::optional<Goal> readGoal(const std::filesystem::path& dir) {
   Goal out;
   out.x = g.position.x();
   out.y = g.position.y();
+  out.vx = g.velocity.x();
+  out.vy = g.velocity.y();
   if (g.orientation) {
     const Eigen::Quaterniond q = *g.orientation;
     out.theta = std::atan2(2.0 * (q.w() * q.z() + q.x() * q.y()),
@@ -73,6 +78,7 @@ std::optional<Goal> readGoal(const std::filesystem::path& dir) {
   }
   out.positionTolerance = g.positionTolerance;
   out.velocityTolerance = g.velocityTolerance;
+  out.minimumThrust = testbed::minimumThrusts(loaded.scenario.vehicle.layout());
   return out;
 }
 
@@ -146,9 +152,22 @@ int runTestbedFly(const FlyOptions& o) {
   const std::filesystem::path dir(o.dir);
   const std::filesystem::path out =
       o.outDir.empty() ? dir / "flight" : std::filesystem::path(o.outDir);
-  const auto source = std::make_shared<lk::SequenceCommandSource>(
-      lk::SequenceCommandSource::fromCommandsCsv(readFile(dir / "commands.csv")));
   const std::optional<Goal> goal = readGoal(dir);
+  // Fans give no thrust below their minimum: sub-minimum set-points are flown as impulse
+  // (testbed/minimum_thrust_modulator.hpp), the minimum from plan.json's thruster layout.
+  auto source = std::make_shared<lk::SequenceCommandSource>(
+      lk::SequenceCommandSource::fromCommandsCsv(readFile(dir / "commands.csv")));
+  if (goal && std::any_of(goal->minimumThrust.begin(), goal->minimumThrust.end(),
+                          [](double m) { return m > 0.0; })) {
+    try {
+      source->modulateMinimumThrust(goal->minimumThrust);
+    } catch (const planner::InvalidInput&) {
+      throw planner::InvalidInput((dir / "commands.csv").string(),
+                                  std::to_string(source->fanCount()) +
+                                      " fan columns, but plan.json's layout has " +
+                                      std::to_string(goal->minimumThrust.size()) + " thrusters");
+    }
+  }
   std::pair<std::string, std::uint16_t> address;
   try {
     address = lk::parseHostPort(o.connect);
@@ -389,9 +408,10 @@ int runTestbedFly(const FlyOptions& o) {
   bool reached = true;
   if (goal) {
     const double dp = std::hypot(last.x - goal->x, last.y - goal->y);
-    const double dv = std::hypot(last.vx, last.vy);
+    const double dv = std::hypot(last.vx - goal->vx, last.vy - goal->vy);
     summary["final_position_error_m"] = dp;
-    summary["final_speed_mps"] = dv;
+    summary["final_speed_mps"] = std::hypot(last.vx, last.vy);
+    summary["final_velocity_error_mps"] = dv;
     if (goal->hasTheta) {
       summary["final_attitude_error_deg"] =
           std::abs(wrapAngle(last.theta - goal->theta)) * 180 / std::numbers::pi;
