@@ -225,6 +225,18 @@ int calibrate(const std::vector<std::string>& args) {
     std::printf(" %s %.3f%s", names[order[k]].c_str(), r.perViewRms[order[k]],
                 k + 1 < std::min<std::size_t>(3, order.size()) ? "," : "");
   std::printf("\n");
+  // ROS's linearity error: the undistorted corners' distance from their lines.
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return r.perViewLinearity[a] > r.perViewLinearity[b];
+  });
+  std::printf(
+      "linearity error (ROS, undistorted corners from their rows' and columns' lines): "
+      "%.4f px RMS; least straight views:",
+      r.linearity);
+  for (std::size_t k = 0; k < std::min<std::size_t>(3, order.size()); ++k)
+    std::printf(" %s %.3f%s", names[order[k]].c_str(), r.perViewLinearity[order[k]],
+                k + 1 < std::min<std::size_t>(3, order.size()) ? "," : "");
+  std::printf("\n");
 
   std::vector<tb::ViewMetrics> metrics;
   for (const auto& v : views)

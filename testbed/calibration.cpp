@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -354,7 +355,97 @@ CalibrationResult calibrate(const std::vector<Detection>& views, const Board& bo
     }
     r.extrinsics.push_back(e);
   }
+  const Linearity lin = linearityError(views, board, r.camera);
+  r.perViewLinearity = lin.perView;
+  r.linearity = lin.overall;
   return r;
+}
+
+Linearity linearityError(const std::vector<Detection>& views, const Board& board,
+                         const CameraModel& camera) {
+  // The board's lines: indices of the object points sharing a y (rows) or an x (columns).
+  const std::vector<Eigen::Vector3d> object = board.objectPoints();
+  std::vector<std::vector<int>> lines;
+  for (int axis = 0; axis < 2; ++axis) {
+    std::vector<std::pair<double, int>> byCoord;
+    for (std::size_t i = 0; i < object.size(); ++i)
+      byCoord.emplace_back(object[i][1 - axis], static_cast<int>(i));
+    std::stable_sort(byCoord.begin(), byCoord.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    const double tol = 1e-9 * std::max(1.0, board.spacing);
+    for (std::size_t k = 0; k < byCoord.size();) {
+      std::size_t e = k;
+      std::vector<int> line;
+      while (e < byCoord.size() && std::abs(byCoord[e].first - byCoord[k].first) <= tol)
+        line.push_back(byCoord[e++].second);
+      if (line.size() >= 3)
+        lines.push_back(std::move(line));
+      k = e;
+    }
+  }
+  Linearity out;
+  const cv::Mat K = toMat(camera.K);
+  double sumAll = 0.0;
+  std::size_t countAll = 0;
+  for (const Detection& v : views) {
+    if (!v.found || v.points.size() != object.size()) {
+      out.perView.push_back(0.0);
+      continue;
+    }
+    std::vector<cv::Point2d> src, dst;
+    for (const auto& p : v.points)
+      src.emplace_back(p.x(), p.y());
+    if (camera.distortion.empty())
+      dst = src;
+    else
+      cv::undistortPoints(
+          src, dst, K, camera.distortion, cv::noArray(), K,
+          cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-10));
+    double sum = 0.0;
+    std::size_t count = 0;
+    for (const auto& line : lines) {
+      std::vector<cv::Point2d> pts;
+      for (int i : line)
+        pts.push_back(dst[static_cast<std::size_t>(i)]);
+      cv::Vec4d l;  // (vx, vy, x0, y0): unit direction and a point on the line
+      cv::fitLine(pts, l, cv::DIST_L2, 0, 1e-9, 1e-9);
+      for (const auto& p : pts) {
+        const double d = (p.x - l[2]) * l[1] - (p.y - l[3]) * l[0];
+        sum += d * d;
+        ++count;
+      }
+    }
+    out.perView.push_back(count ? std::sqrt(sum / static_cast<double>(count)) : 0.0);
+    sumAll += sum;
+    countAll += count;
+  }
+  out.overall = countAll ? std::sqrt(sumAll / static_cast<double>(countAll)) : 0.0;
+  return out;
+}
+
+std::size_t interactiveWorstView(const CalibrationResult& result,
+                                 const std::vector<Detection>& views, double alpha) {
+  if (views.empty() || views.size() != result.perViewRms.size())
+    throw CalibrationError("interactiveWorstView: " + std::to_string(views.size()) +
+                           " views for a calibration of " +
+                           std::to_string(result.perViewRms.size()));
+  const double all = coverage(views).quality;
+  std::size_t worst = 0;
+  double worstValue = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    std::vector<Detection> without;
+    without.reserve(views.size() - 1);
+    for (std::size_t k = 0; k < views.size(); ++k)
+      if (k != i)
+        without.push_back(views[k]);
+    const double value =
+        result.perViewRms[i] * alpha + (coverage(without).quality - all) * (1.0 - alpha);
+    if (value > worstValue) {
+      worstValue = value;
+      worst = i;
+    }
+  }
+  return worst;
 }
 
 Verdict interactiveCalibrationVerdict(const CalibrationResult& r, const Coverage& c) {

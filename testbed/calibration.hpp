@@ -139,7 +139,11 @@ struct CalibrationResult {
   std::vector<std::array<double, 6>> extrinsics;  ///< per view: rvec, tvec (m)
   Estimate fx, fy, cx, cy;
   std::vector<Estimate> distortion;  ///< k1 k2 p1 p2 k3 [k4 k5 k6]
-  std::size_t worstView() const;     ///< index of the largest per-view RMS
+  /// ROS camera_calibration's linearity error of each view and over all views, px (see
+  /// linearityError): how straight the board's lines are once undistorted by `camera`.
+  std::vector<double> perViewLinearity;
+  double linearity = 0.0;
+  std::size_t worstView() const;  ///< index of the largest per-view RMS
   /// What writeOpenCvCameraFile stores beside the camera.
   CalibrationRecord record() const;
 };
@@ -150,6 +154,36 @@ struct CalibrationResult {
 /// does not converge to finite values.
 CalibrationResult calibrate(const std::vector<Detection>& views, const Board& board,
                             const CalibrationFlags& flags = {});
+
+/// The linearity error of ROS camera_calibration: each view's points are undistorted with
+/// `camera` (cv::undistortPoints into the pinhole image of the same K, px), a straight line
+/// is fitted (total least squares, cv::fitLine) through every row and every column of the
+/// board that holds at least 3 points (rows and columns of the board's object points: a
+/// chessboard's rows and columns, an asymmetric grid's rows and its columns of one
+/// parity), and the error is the RMS distance of the points from their lines. ROS checks
+/// the rows only, each against the line through its two end points; fitting both
+/// directions uses every point and does not depend on the end points' noise. A straight
+/// board seen through a well-calibrated camera has near zero linearity error (noise only,
+/// tenths of a pixel); a wrong distortion model bends the lines and raises it.
+struct Linearity {
+  std::vector<double> perView;  ///< px, one per view (0 for a view without the board)
+  double overall = 0.0;         ///< px, RMS over every point of every view
+};
+Linearity linearityError(const std::vector<Detection>& views, const Board& board,
+                         const CameraModel& camera);
+
+/// OpenCV interactive-calibration's frame rule: at most kInteractiveMaxFrames views are
+/// kept; above it the view with the largest α · RMS_i + (1 − α) · (Q_−i − Q) is dropped
+/// (α = 0.1, its filterAlpha; RMS_i the view's reprojection error, px; Q the coverage
+/// quality of all views and Q_−i that without view i: a view whose removal makes the
+/// coverage more even, or that fits badly, goes first). Returns the index of that view in
+/// `views` (as calibrated in `result`, same order). Throws CalibrationError when the
+/// sizes differ or there are no views.
+inline constexpr int kInteractiveMaxFrames = 30;
+inline constexpr double kInteractiveFilterAlpha = 0.1;
+std::size_t interactiveWorstView(const CalibrationResult& result,
+                                 const std::vector<Detection>& views,
+                                 double alpha = kInteractiveFilterAlpha);
 
 /// A verdict by one tool's rules: `enough` and one plain sentence per rule, each saying
 /// what was measured, what the rule needs and whether it is met.

@@ -52,6 +52,7 @@ struct CalibrationSession::State {
   Board board;
   CalibrationFlags flags;
   StillRule still;
+  int maxLiveViews = kInteractiveMaxFrames;
   std::vector<CalibrationView> views;
   std::optional<CalibrationResult> result;
   std::string problem;
@@ -67,6 +68,7 @@ struct CalibrationSession::State {
   Detection previous;
   std::string status = "no views yet";
   std::vector<std::string> errors;
+  std::vector<std::string> droppedViews;
   std::uint64_t serial = 0;
   std::stop_token stop;  // the worker's: long commands stop between images
 
@@ -140,6 +142,7 @@ struct CalibrationSession::State {
     s.busy = busy;
     s.status = status;
     s.errors = errors;
+    s.droppedViews = droppedViews;
     return s;
   }
 
@@ -218,6 +221,19 @@ struct CalibrationSession::State {
         stillFrames = 0;
         status = "live: captured " + currentLabel + " (" + std::to_string(views.size()) + " views)";
         recalibrate();
+        if (static_cast<int>(views.size()) > maxLiveViews && result) {
+          std::vector<Detection> d;
+          for (const auto& v : views)
+            d.push_back(v.detection);
+          const std::size_t worst = interactiveWorstView(*result, d);
+          const std::string label = views[worst].label;
+          views.erase(views.begin() + static_cast<std::ptrdiff_t>(worst));
+          droppedViews.push_back(label);
+          selected = static_cast<int>(views.size()) - 1;
+          status += "; above " + std::to_string(maxLiveViews) + " views, dropped " + label +
+                    " (interactive-calibration's worst view)";
+          recalibrate();
+        }
       }
     }
     if (!currentUndistorted)
@@ -394,6 +410,10 @@ void CalibrationSession::setFlags(const CalibrationFlags& flags) {
 
 void CalibrationSession::setStillRule(const StillRule& rule) {
   post([rule](State& s) { s.still = rule; });
+}
+
+void CalibrationSession::setMaxLiveViews(int views) {
+  post([views](State& s) { s.maxLiveViews = std::max(3, views); });
 }
 
 void CalibrationSession::openCamera(const std::string& source) {

@@ -24,7 +24,12 @@
 /// less than StillRule::pixels on average between frames, for StillRule::frames frames
 /// in a row) and the view is new by ROS's rule (L1 distance of X, Y, Size, Skew above 0.2
 /// to every kept view). Files are all kept (the snapshot says which of them ROS's rule
-/// would have kept).
+/// would have kept). Live capture keeps at most maxLiveViews views (30, OpenCV
+/// interactive-calibration's maxFramesNum): when a capture takes the count above it, the
+/// session recalibrates with the new view and then drops the view interactive-calibration
+/// drops (interactiveWorstView: the worst mix of reprojection error and coverage; it may
+/// be the new one) and recalibrates without it; the status says which and
+/// droppedViews lists every view dropped so.
 ///
 /// Thread safety: every member function may be called from any thread and returns at
 /// once (commands are queued and run in order on the worker). snapshot() returns the
@@ -66,6 +71,8 @@ struct CalibrationSnapshot {
   /// Every error so far, oldest first, each naming its file or source (append-only: a
   /// consumer shows those beyond the count it has shown).
   std::vector<std::string> errors;
+  /// Labels of the live views dropped by the interactive-calibration cap, oldest first.
+  std::vector<std::string> droppedViews;
 };
 
 class CalibrationSession {
@@ -97,6 +104,9 @@ class CalibrationSession {
   void setBoard(const Board& board);
   void setFlags(const CalibrationFlags& flags);
   void setStillRule(const StillRule& rule);
+  /// The live-capture cap (at least 3; kInteractiveMaxFrames by default). Views added
+  /// from files are not capped (nor dropped when the cap is lowered).
+  void setMaxLiveViews(int views);
   /// Opens a live source (all digits: a device index) and starts automatic capture.
   void openCamera(const std::string& source);
   void closeCamera();

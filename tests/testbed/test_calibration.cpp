@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/SVD>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <opencv2/calib3d.hpp>
@@ -296,4 +298,120 @@ TEST(Calibration, DetectsAnAsymmetricCirclesGrid) {
     EXPECT_FALSE(used[static_cast<std::size_t>(best)]);
     used[static_cast<std::size_t>(best)] = true;
   }
+}
+
+namespace {
+
+// A pixel undistorted by fixed-point iteration of OpenCV's model (k1 k2 p1 p2 k3), written
+// out here so that the test does not lean on cv::undistortPoints.
+Eigen::Vector2d undistortPixel(const tb::CameraModel& c, const Eigen::Vector2d& u) {
+  std::array<double, 5> d{};
+  for (std::size_t i = 0; i < 5 && i < c.distortion.size(); ++i)
+    d[i] = c.distortion[i];
+  const double fx = c.K(0, 0), fy = c.K(1, 1), cx = c.K(0, 2), cy = c.K(1, 2);
+  const double xd = (u.x() - cx) / fx, yd = (u.y() - cy) / fy;
+  double x = xd, y = yd;
+  for (int it = 0; it < 500; ++it) {
+    const double r2 = x * x + y * y;
+    const double radial = 1 + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2;
+    const double dx = 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x);
+    const double dy = d[2] * (r2 + 2 * y * y) + 2 * d[3] * x * y;
+    x = (xd - dx) / radial;
+    y = (yd - dy) / radial;
+  }
+  return {fx * x + cx, fy * y + cy};
+}
+
+// RMS distance of the points from their total-least-squares lines (the smallest singular
+// vector of the centred points is the line's normal), every row and column of the 9x6
+// board.
+double svdLinearity(const std::vector<tb::Detection>& views, const tb::CameraModel& c) {
+  double sum = 0;
+  int count = 0;
+  for (const auto& v : views) {
+    std::vector<Eigen::Vector2d> u;
+    for (const auto& p : v.points)
+      u.push_back(undistortPixel(c, p));
+    std::vector<std::vector<int>> lines;
+    for (int i = 0; i < 6; ++i) {
+      lines.emplace_back();
+      for (int j = 0; j < 9; ++j)
+        lines.back().push_back(i * 9 + j);
+    }
+    for (int j = 0; j < 9; ++j) {
+      lines.emplace_back();
+      for (int i = 0; i < 6; ++i)
+        lines.back().push_back(i * 9 + j);
+    }
+    for (const auto& line : lines) {
+      Eigen::MatrixXd A(static_cast<Eigen::Index>(line.size()), 2);
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+      for (int k : line)
+        mean += u[static_cast<std::size_t>(k)];
+      mean /= static_cast<double>(line.size());
+      for (std::size_t r = 0; r < line.size(); ++r)
+        A.row(static_cast<Eigen::Index>(r)) =
+            (u[static_cast<std::size_t>(line[r])] - mean).transpose();
+      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
+      const Eigen::Vector2d normal = svd.matrixV().col(1);
+      for (Eigen::Index r = 0; r < A.rows(); ++r) {
+        const double dist = A.row(r).dot(normal);
+        sum += dist * dist;
+        ++count;
+      }
+    }
+  }
+  return std::sqrt(sum / count);
+}
+
+}  // namespace
+
+// ROS's linearity error: small for the calibrated camera (the board's lines are straight
+// once undistorted; what is left is corner noise, tenths of a pixel), several times larger
+// with the distortion left out (the barrel bends them); equal to an independent
+// computation (own undistortion, SVD line fits) to 1e-6 px.
+TEST(Calibration, LinearityError) {
+  const tb::CalibrationResult& r = defaultResult();
+  ASSERT_EQ(r.perViewLinearity.size(), 13u);
+  EXPECT_LT(r.linearity, 0.5);
+  EXPECT_GT(r.linearity, 0.0);
+  EXPECT_NEAR(r.linearity, svdLinearity(views(), r.camera), 1e-6);
+  for (std::size_t i = 0; i < 13; ++i)
+    EXPECT_NEAR(r.perViewLinearity[i], svdLinearity({views()[i]}, r.camera), 1e-6) << kNames[i];
+  tb::CameraModel straight = r.camera;
+  straight.distortion.clear();
+  const tb::Linearity bent = tb::linearityError(views(), board(), straight);
+  EXPECT_GT(bent.overall, 3.0 * r.linearity);
+  EXPECT_NEAR(bent.overall, svdLinearity(views(), straight), 1e-6);
+}
+
+// interactive-calibration's frame rule picks the view maximising
+// 0.1 · RMS_i + 0.9 · (Q without i − Q), recomputed here from the coverage counts.
+TEST(Calibration, InteractiveFrameRuleDropsTheWorstView) {
+  const tb::CalibrationResult& r = defaultResult();
+  auto quality = [](const std::vector<tb::Detection>& vs) {
+    std::array<double, 100> counts{};
+    for (const auto& v : vs)
+      for (const auto& p : v.points)
+        counts[static_cast<std::size_t>(std::min(9, static_cast<int>(p.y() / 48)) * 10 +
+                                        std::min(9, static_cast<int>(p.x() / 64)))] += 1;
+    double mean = 0, var = 0;
+    for (double c : counts)
+      mean += c / 100;
+    for (double c : counts)
+      var += (c - mean) * (c - mean) / 100;
+    return mean / (std::sqrt(var) + 1e-7);
+  };
+  const double all = quality(views());
+  std::size_t expected = 0;
+  double best = -1e300;
+  for (std::size_t i = 0; i < 13; ++i) {
+    std::vector<tb::Detection> without = views();
+    without.erase(without.begin() + static_cast<std::ptrdiff_t>(i));
+    const double value = 0.1 * r.perViewRms[i] + 0.9 * (quality(without) - all);
+    if (value > best)
+      best = value, expected = i;
+  }
+  EXPECT_EQ(tb::interactiveWorstView(r, views()), expected);
+  EXPECT_THROW(tb::interactiveWorstView(r, {views()[0]}), tb::CalibrationError);
 }

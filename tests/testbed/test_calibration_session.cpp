@@ -102,6 +102,42 @@ TEST(CalibrationSession, LiveCaptureKeepsStillNovelViews) {
   fs::remove_all(dir);
 }
 
+// interactive-calibration's cap on live views (here lowered from 30 to 4 so that 13
+// images exceed it): never more than the cap kept, every view above it dropped by the
+// rule, and what is kept plus what was dropped is at least what ROS's rule keeps from the
+// sequence (novelty is judged against the views kept, fewer after a drop).
+TEST(CalibrationSession, LiveCaptureCapsTheViews) {
+  const fs::path dir = fs::temp_directory_path() / "cubeplan-calibration-cap";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  int frame = 0;
+  std::vector<tb::ViewMetrics> metrics;
+  const tb::Board board;
+  for (const char* n : kNames) {
+    const fs::path src = fs::path(kData) / (std::string(n) + ".jpg");
+    metrics.push_back(tb::viewMetrics(tb::detectBoard(tb::readImage(src.string()), board), board));
+    for (int k = 0; k < 3; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame%03d.jpg", frame++);
+      fs::copy_file(src, dir / name);
+    }
+  }
+  const int captured = tb::rosProgress(metrics).keptCount;
+  ASSERT_GT(captured, 4);
+  tb::CalibrationSession session;
+  session.setMaxLiveViews(4);
+  session.openCamera((dir / "frame%03d.jpg").string());
+  auto s = waitFor(session, [](const auto& x) { return x.serial > 1 && !x.cameraOpen && !x.busy; });
+  EXPECT_TRUE(s->errors.empty()) << s->errors.front();
+  EXPECT_EQ(s->views.size(), 4u);
+  EXPECT_GE(static_cast<int>(s->droppedViews.size()), captured - 4);
+  for (const auto& d : s->droppedViews)
+    for (const auto& v : s->views)
+      EXPECT_NE(d, v.label);
+  EXPECT_TRUE(s->result);
+  fs::remove_all(dir);
+}
+
 TEST(CalibrationSession, BadSourceIsReported) {
   tb::CalibrationSession session;
   session.openCamera("/nonexistent/video.avi");

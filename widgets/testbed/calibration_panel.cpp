@@ -261,10 +261,10 @@ CalibrationPanel::CalibrationPanel(QWidget* parent) : QWidget(parent) {
   topLayout->addLayout(right, 1);
 
   // Views, camera and verdicts.
-  table_ = new QTableWidget(0, 7);
+  table_ = new QTableWidget(0, 8);
   table_->setObjectName("calibrationViews");
-  table_->setHorizontalHeaderLabels(
-      {tr("View"), tr("RMS (px)"), tr("X"), tr("Y"), tr("Size"), tr("Skew"), tr("ROS keeps")});
+  table_->setHorizontalHeaderLabels({tr("View"), tr("RMS (px)"), tr("X"), tr("Y"), tr("Size"),
+                                     tr("Skew"), tr("ROS keeps"), tr("Linearity (px)")});
   table_->setSelectionBehavior(QAbstractItemView::SelectRows);
   table_->setSelectionMode(QAbstractItemView::SingleSelection);
   table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
@@ -470,6 +470,9 @@ void CalibrationPanel::fillTable(const tb::CalibrationSnapshot& s) {
     set(4, QString::number(v.metrics.size, 'f', 2));
     set(5, QString::number(v.metrics.skew, 'f', 2));
     set(6, i < s.ros.kept.size() && s.ros.kept[i] ? tr("yes") : tr("no (L1 ≤ 0.2)"));
+    set(7, s.result && i < s.result->perViewLinearity.size()
+               ? QString::number(s.result->perViewLinearity[i], 'f', 3)
+               : QStringLiteral("–"));
   }
 }
 
@@ -536,6 +539,9 @@ void CalibrationPanel::refresh() {
              .arg(r.rms, 0, 'f', 4)
              .arg(r.perViewRms.size())
              .arg(r.flags.names().empty() ? tr("none") : QString::fromStdString(r.flags.names()));
+    t << tr("Linearity error (ROS): %1 px RMS distance of the undistorted corners from "
+            "their rows' and columns' lines")
+             .arg(r.linearity, 0, 'f', 3);
     t << tr("K, 95 % intervals:");
     t << "  " + estimate("fx", r.fx, 3) << "  " + estimate("fy", r.fy, 3)
       << "  " + estimate("cx", r.cx, 3) << "  " + estimate("cy", r.cy, 3);

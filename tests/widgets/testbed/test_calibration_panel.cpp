@@ -50,6 +50,7 @@ class TestCalibrationPanel : public QObject {
     QVERIFY(panel.rosVerdictText().contains("NOT enough by ROS camera_calibration"));
     QVERIFY(panel.intrinsicsText().contains("fx = 535."));
     QVERIFY(panel.intrinsicsText().contains("±"));
+    QVERIFY(panel.intrinsicsText().contains("Linearity error (ROS)"));
     QVERIFY(std::abs(panel.shownSnapshot()->result->rms - 0.393) < 0.02);
 
     const QString shot = QDir::temp().filePath("cubeplan-calibration-panel.png");
