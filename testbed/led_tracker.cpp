@@ -24,8 +24,10 @@ namespace so3 = planner::so3;
 namespace {
 
 // ---------------------------------------------------------------------------------------
-// Real roots of a polynomial c[0] + c[1] x + ... + c[n] x^n (n ≤ 4): the roots of the
-// derivative split the line into monotonic pieces, each bracketed and bisected.
+// Real roots of a polynomial c[0] + c[1] x + ... + c[n] x^n (n ≤ 4): a quadratic in
+// closed form; above, the roots of the derivative split the line into monotonic pieces,
+// each bracketed and solved by Newton's method kept inside the bracket (a bisection step
+// whenever Newton would leave it), a few iterations where bisection alone took fifty.
 
 double evalPoly(const double* c, int n, double x) {
   double v = c[n];
@@ -34,8 +36,26 @@ double evalPoly(const double* c, int n, double x) {
   return v;
 }
 
+// The value and the derivative at x (Horner).
+void evalPolyD(const double* c, int n, double x, double& f, double& df) {
+  f = c[n];
+  df = 0.0;
+  for (int i = n - 1; i >= 0; --i) {
+    df = df * x + f;
+    f = f * x + c[i];
+  }
+}
+
 // At most this many roots are returned (near-double roots may be listed twice).
 constexpr int kMaxRoots = 8;
+
+// A near-zero of c at a critical point x (a near double root the sign test cannot see).
+bool vanishesAt(const double* c, int n, double x) {
+  double size = 0.0, power = 1.0;
+  for (int j = 0; j <= n; ++j, power *= std::abs(x))
+    size += std::abs(c[j]) * power;
+  return std::abs(evalPoly(c, n, x)) <= 1e-9 * size;
+}
 
 int realRoots(const double* c, int n, double* roots) {
   while (n > 0 && std::abs(c[n]) <= 1e-14 * (std::abs(c[0]) + std::abs(c[n - 1]) + 1e-300))
@@ -45,6 +65,22 @@ int realRoots(const double* c, int n, double* roots) {
   if (n == 1) {
     roots[0] = -c[0] / c[1];
     return 1;
+  }
+  if (n == 2) {
+    const double disc = c[1] * c[1] - 4.0 * c[2] * c[0];
+    if (disc < 0.0) {
+      const double vertex = -c[1] / (2.0 * c[2]);
+      if (!vanishesAt(c, 2, vertex))
+        return 0;
+      roots[0] = vertex;
+      return 1;
+    }
+    const double q = -0.5 * (c[1] + std::copysign(std::sqrt(disc), c[1]));
+    roots[0] = q / c[2];
+    if (q == 0.0)
+      return 1;
+    roots[1] = c[0] / q;
+    return 2;
   }
   double bound = 0.0;  // Cauchy's bound on the roots' magnitude
   for (int i = 0; i < n; ++i)
@@ -66,18 +102,12 @@ int realRoots(const double* c, int n, double* roots) {
       edges[e++] = critical[i];
   edges[e++] = bound;
   int count = 0;
-  // A critical point where the polynomial (nearly) vanishes is a (near) double root that
-  // the sign test below cannot see.
-  for (int i = 1; i + 1 < e; ++i) {
-    double size = 0.0, power = 1.0;
-    for (int j = 0; j <= n; ++j, power *= std::abs(edges[i]))
-      size += std::abs(c[j]) * power;
-    if (std::abs(evalPoly(c, n, edges[i])) <= 1e-9 * size && count < kMaxRoots)
+  for (int i = 1; i + 1 < e; ++i)
+    if (vanishesAt(c, n, edges[i]) && count < kMaxRoots)
       roots[count++] = edges[i];
-  }
   for (int i = 0; i + 1 < e && count < kMaxRoots; ++i) {
     double lo = edges[i], hi = edges[i + 1];
-    double flo = evalPoly(c, n, lo), fhi = evalPoly(c, n, hi);
+    const double flo = evalPoly(c, n, lo), fhi = evalPoly(c, n, hi);
     if (flo == 0.0) {
       if (count == 0 || roots[count - 1] != lo)
         roots[count++] = lo;
@@ -85,15 +115,26 @@ int realRoots(const double* c, int n, double* roots) {
     }
     if ((flo < 0) == (fhi < 0) || fhi == 0.0)
       continue;
-    for (int it = 0; it < 100 && hi - lo > 1e-14 * (1.0 + std::abs(lo)); ++it) {
-      const double mid = 0.5 * (lo + hi);
-      const double fm = evalPoly(c, n, mid);
-      if ((fm < 0) == (flo < 0))
-        lo = mid, flo = fm;
+    double x = 0.5 * (lo + hi);
+    for (int it = 0; it < 100; ++it) {
+      double f = 0.0, df = 0.0;
+      evalPolyD(c, n, x, f, df);
+      if (f == 0.0)
+        break;
+      if ((f < 0) == (flo < 0))
+        lo = x;
       else
-        hi = mid;
+        hi = x;
+      double next = x - f / df;
+      if (!(next > lo && next < hi))  // also NaN (df = 0)
+        next = 0.5 * (lo + hi);
+      const bool settled = std::abs(next - x) <= 1e-15 * (1.0 + std::abs(x)) ||
+                           hi - lo <= 1e-14 * (1.0 + std::abs(lo));
+      x = next;
+      if (settled)
+        break;
     }
-    roots[count++] = 0.5 * (lo + hi);
+    roots[count++] = x;
   }
   return count;
 }
