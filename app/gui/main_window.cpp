@@ -55,6 +55,7 @@
 #include "widgets/planning/results_panel.hpp"
 #include "widgets/plots/chart_render.hpp"
 #include "widgets/testbed/calibration_panel.hpp"
+#include "widgets/testbed/camera_view_dock.hpp"
 #include "widgets/view/scene_view.hpp"
 
 namespace cubeplan::app {
@@ -375,6 +376,24 @@ void MainWindow::createMenus() {
     panel->show();
     panel->raise();
     panel->activateWindow();
+  });
+
+  // The camera view: a dock made on first use (its worker starts then), drawing the
+  // vehicles it estimates into the 3-D view.
+  QAction* cameraView = testbed->addAction(tr("Camera &View"));
+  cameraView->setObjectName("actionCameraView");
+  cameraView->setStatusTip(
+      tr("Track the vehicles' LEDs in images, a folder, a live camera or the renderer"));
+  connect(cameraView, &QAction::triggered, this, [this] {
+    auto* dock = findChild<widgets::CameraViewDock*>("cameraViewDock");
+    if (!dock) {
+      dock = new widgets::CameraViewDock(this);
+      dock->setObjectName("cameraViewDock");
+      dock->setSceneView(view_);
+      addDockWidget(Qt::RightDockWidgetArea, dock);
+    }
+    dock->show();
+    dock->raise();
   });
 
   QMenu* help = menuBar()->addMenu(tr("&Help"));

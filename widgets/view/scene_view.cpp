@@ -26,6 +26,7 @@ constexpr double kDeg = kPi / 180.0;
 constexpr double kHandlePixels = 88.0;  // arrow length of the 3-D handle on screen
 constexpr double kRingRadius = 0.72;    // ring radius / arrow length
 constexpr double kPlumeHalfAngle = 12.0 * kDeg;
+constexpr QColor kEstimatedColour{236, 72, 236};  // vehicles estimated from a camera
 
 Eigen::Vector4f rgba(const QColor& c, double alpha = 1.0) {
   return {static_cast<float>(c.redF()), static_cast<float>(c.greenF()),
@@ -602,6 +603,13 @@ QString SceneView::objectName(ObjectRef ref) const {
       break;
   }
   return {};
+}
+
+void SceneView::setEstimatedVehicles(std::vector<EstimatedVehicle> vehicles,
+                                     std::optional<Eigen::Isometry3d> camera) {
+  estimated_ = std::move(vehicles);
+  estimationCamera_ = camera;
+  update();
 }
 
 void SceneView::setSelection(ObjectRef ref) {
@@ -1190,6 +1198,49 @@ DrawList SceneView::buildDrawList(QSize viewport) const {
     d.translucentLines.push_back(iterationLines_);
   }
 
+  // Vehicles estimated from a camera: LEDs, the pattern's box, body axes; the camera.
+  for (const EstimatedVehicle& v : estimated_) {
+    if (v.leds.empty())
+      continue;
+    Eigen::AlignedBox3d box;
+    for (const Eigen::Vector3d& led : v.leds)
+      box.extend(led);
+    const double dim = std::max(box.sizes().maxCoeff(), 0.02);
+    for (const Eigen::Vector3d& led : v.leds)
+      mesh(d.opaque, sphere_,
+           modelMatrix(v.pose * led, Eigen::Matrix3d::Identity(),
+                       Eigen::Vector3d::Constant(0.06 * dim)),
+           rgba(kEstimatedColour), Shading::Lit);
+    for (int a = 0; a < 8; ++a)
+      for (int bit = 1; bit < 8; bit <<= 1)
+        if (!(a & bit)) {
+          auto corner = [&](int c) {
+            return Eigen::Vector3d((c & 1) ? box.max().x() : box.min().x(),
+                                   (c & 2) ? box.max().y() : box.min().y(),
+                                   (c & 4) ? box.max().z() : box.min().z());
+          };
+          lines->addSegment(v.pose * corner(a), v.pose * corner(a | bit), rgba(kEstimatedColour),
+                            1.4f);
+        }
+    for (int k = 0; k < 3; ++k)
+      lines->addSegment(v.pose.translation(),
+                        v.pose.translation() + 0.9 * dim * v.pose.linear().col(k), axisColour[k],
+                        2.0f);
+  }
+  if (estimationCamera_ && !estimated_.empty()) {
+    const Eigen::Isometry3d& c = *estimationCamera_;
+    const double s = 0.12;  // m, the frustum's depth
+    const Eigen::Vector3d o = c.translation();
+    Eigen::Vector3d corners[4];
+    for (int k = 0; k < 4; ++k)
+      corners[k] = c * Eigen::Vector3d(((k == 1 || k == 2) ? 0.66 : -0.66) * s,
+                                       (k >= 2 ? 0.5 : -0.5) * s, s);
+    for (int k = 0; k < 4; ++k) {
+      lines->addSegment(o, corners[k], rgba(kEstimatedColour), 1.2f);
+      lines->addSegment(corners[k], corners[(k + 1) % 4], rgba(kEstimatedColour), 1.2f);
+    }
+  }
+
   // The 3-D handle on the selection, drawn over everything.
   if (!selection_.isNone() && objectExists(selection_)) {
     const Eigen::Vector3d p = objectPosition(selection_);
@@ -1564,6 +1615,11 @@ void SceneView::paintOverlay(QPainter& painter, QSize viewport) const {
          infoColours[static_cast<std::size_t>(i)]);
   }
   painter.setFont(font);
+
+  // Names of the vehicles estimated from the camera.
+  for (const EstimatedVehicle& v : estimated_)
+    if (const auto q = at(v.pose.translation()))
+      text(*q + QPointF(12, -10), v.name + QStringLiteral(" (camera)"), kEstimatedColour);
 
   // Bottom right: orientation of the frame axes.
   const QPointF centre(viewport.width() - 46, viewport.height() - 46);

@@ -129,6 +129,21 @@ class SceneView : public QOpenGLWidget {
   /// drawn at full length; the legend states it.
   double plumeGain() const { return plumeGain_; }
 
+  /// A vehicle pose estimated from a camera (Testbed ▸ Camera View), in the scene frame.
+  struct EstimatedVehicle {
+    QString name;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< body → scene frame
+    std::vector<Eigen::Vector3d> leds;                       ///< its LED pattern, body, m
+  };
+  /// Draws `vehicles` (replacing those shown): each LED as a small magenta ball, the
+  /// pattern's bounding box, the body axes and the name ("chaser (camera)") beside it.
+  /// `camera`, when given, is the pose (camera → scene, OpenCV axes: x right, y down,
+  /// z forward) of the camera that saw them, drawn as a small frustum. Empty clears.
+  /// Nothing else in the view changes (no refit, the plan and selection stay).
+  void setEstimatedVehicles(std::vector<EstimatedVehicle> vehicles,
+                            std::optional<Eigen::Isometry3d> camera = std::nullopt);
+  const std::vector<EstimatedVehicle>& estimatedVehicles() const { return estimated_; }
+
   void setSelection(ObjectRef ref);
   ObjectRef selection() const { return selection_; }
   /// Frame length of the 3-D handle's arrows on the selection (they keep a constant size
@@ -237,6 +252,9 @@ class SceneView : public QOpenGLWidget {
 
   std::shared_ptr<const planner::IterationPaths> iteration_;
   std::shared_ptr<const LineData> iterationLines_;
+
+  std::vector<EstimatedVehicle> estimated_;
+  std::optional<Eigen::Isometry3d> estimationCamera_;
 
   std::vector<Eigen::Vector3d> fitPoints_;  // what fitting keeps in view
   // What the automatic fit frames: fitPoints_ as of the last new scenario, plan, Fit or

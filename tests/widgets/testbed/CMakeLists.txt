@@ -3,3 +3,7 @@ if(TARGET cubeplan_widgets_testbed)
   cubeplan_add_qt_test(testbed_calibration_panel SOURCES test_calibration_panel.cpp
                        LIBS cubeplan_widgets_testbed)
 endif()
+if(TARGET cubeplan_widgets_testbed)
+  cubeplan_add_qt_test(testbed_camera_view_dock SOURCES test_camera_view_dock.cpp
+                       LIBS cubeplan_widgets_testbed)
+endif()
