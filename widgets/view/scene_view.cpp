@@ -26,7 +26,6 @@ constexpr double kDeg = kPi / 180.0;
 constexpr double kHandlePixels = 88.0;  // arrow length of the 3-D handle on screen
 constexpr double kRingRadius = 0.72;    // ring radius / arrow length
 constexpr double kPlumeHalfAngle = 12.0 * kDeg;
-constexpr QColor kEstimatedColour{236, 72, 236};  // vehicles estimated from a camera
 
 Eigen::Vector4f rgba(const QColor& c, double alpha = 1.0) {
   return {static_cast<float>(c.redF()), static_cast<float>(c.greenF()),
@@ -1210,7 +1209,7 @@ DrawList SceneView::buildDrawList(QSize viewport) const {
       mesh(d.opaque, sphere_,
            modelMatrix(v.pose * led, Eigen::Matrix3d::Identity(),
                        Eigen::Vector3d::Constant(0.06 * dim)),
-           rgba(kEstimatedColour), Shading::Lit);
+           rgba(estimatedColour), Shading::Lit);
     for (int a = 0; a < 8; ++a)
       for (int bit = 1; bit < 8; bit <<= 1)
         if (!(a & bit)) {
@@ -1219,7 +1218,7 @@ DrawList SceneView::buildDrawList(QSize viewport) const {
                                    (c & 2) ? box.max().y() : box.min().y(),
                                    (c & 4) ? box.max().z() : box.min().z());
           };
-          lines->addSegment(v.pose * corner(a), v.pose * corner(a | bit), rgba(kEstimatedColour),
+          lines->addSegment(v.pose * corner(a), v.pose * corner(a | bit), rgba(estimatedColour),
                             1.4f);
         }
     for (int k = 0; k < 3; ++k)
@@ -1236,8 +1235,8 @@ DrawList SceneView::buildDrawList(QSize viewport) const {
       corners[k] = c * Eigen::Vector3d(((k == 1 || k == 2) ? 0.66 : -0.66) * s,
                                        (k >= 2 ? 0.5 : -0.5) * s, s);
     for (int k = 0; k < 4; ++k) {
-      lines->addSegment(o, corners[k], rgba(kEstimatedColour), 1.2f);
-      lines->addSegment(corners[k], corners[(k + 1) % 4], rgba(kEstimatedColour), 1.2f);
+      lines->addSegment(o, corners[k], rgba(estimatedColour), 1.2f);
+      lines->addSegment(corners[k], corners[(k + 1) % 4], rgba(estimatedColour), 1.2f);
     }
   }
 
@@ -1619,7 +1618,7 @@ void SceneView::paintOverlay(QPainter& painter, QSize viewport) const {
   // Names of the vehicles estimated from the camera.
   for (const EstimatedVehicle& v : estimated_)
     if (const auto q = at(v.pose.translation()))
-      text(*q + QPointF(12, -10), v.name + QStringLiteral(" (camera)"), kEstimatedColour);
+      text(*q + QPointF(12, -10), v.name + QStringLiteral(" (camera)"), estimatedColour);
 
   // Bottom right: orientation of the frame axes.
   const QPointF centre(viewport.width() - 46, viewport.height() - 46);

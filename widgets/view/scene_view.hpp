@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <QColor>
 #include <QImage>
 #include <QOpenGLWidget>
 #include <QPointF>
@@ -143,6 +144,8 @@ class SceneView : public QOpenGLWidget {
   void setEstimatedVehicles(std::vector<EstimatedVehicle> vehicles,
                             std::optional<Eigen::Isometry3d> camera = std::nullopt);
   const std::vector<EstimatedVehicle>& estimatedVehicles() const { return estimated_; }
+  /// The colour of the estimated vehicles (LEDs, box, frustum, name).
+  static constexpr QColor estimatedColour{236, 72, 236};
 
   void setSelection(ObjectRef ref);
   ObjectRef selection() const { return selection_; }

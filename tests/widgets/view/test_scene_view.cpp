@@ -435,6 +435,34 @@ class TestSceneView : public QObject {
     QVERIFY(screen(Eigen::Vector3d::UnitY()).x() > 5);
   }
 
+  // Vehicles estimated from a camera: drawn (LED balls, box, axes, the camera's frustum)
+  // where their pose puts them, and gone when cleared; nothing else changes.
+  void estimatedVehiclesAreDrawn() {
+    SceneView view;
+    view.resize(960, 640);
+    const scene::Scenario s = reference();
+    view.setScenario(s);
+    const QImage plain = view.renderImage(view.size());
+    QVERIFY(countAll(plain, SceneView::estimatedColour) < 30);
+    const cubeplan::widgets::OrbitCamera before = view.camera();
+    SceneView::EstimatedVehicle v;
+    v.name = "chaser";
+    v.pose.translation() = s.goal.position + Eigen::Vector3d(0.0, 0.0, 0.4);  // in free space
+    for (int k = 0; k < 8; ++k)
+      v.leds.emplace_back((k & 1) ? 0.15 : -0.15, (k & 2) ? 0.15 : -0.15, (k & 4) ? 0.15 : -0.15);
+    Eigen::Isometry3d camera = Eigen::Isometry3d::Identity();
+    camera.translation() = s.goal.position + Eigen::Vector3d(0.0, 0.0, 1.0);
+    view.setEstimatedVehicles({v}, camera);
+    QCOMPARE(view.estimatedVehicles().size(), std::size_t{1});
+    const QImage image = view.renderImage(view.size());
+    savePng(image, "cubeplan-view-estimated.png");
+    QVERIFY2(countAll(image, SceneView::estimatedColour) > 100, "estimated-vehicle pixels");
+    QVERIFY(countNear(image, view.project(v.pose * v.leds[7]), 4, SceneView::estimatedColour) > 0);
+    QVERIFY((view.camera().eye() - before.eye()).norm() < 1e-12);
+    view.setEstimatedVehicles({});
+    QVERIFY(countAll(view.renderImage(view.size()), SceneView::estimatedColour) < 30);
+  }
+
   void iterationDrawsSamplesEliteAndBest() {
     SceneView view;
     view.resize(960, 640);
