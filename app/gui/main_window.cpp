@@ -32,6 +32,7 @@
 #include <QUndoStack>
 #include <QUrl>
 #include <QVBoxLayout>
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <functional>
@@ -391,6 +392,8 @@ void MainWindow::createMenus() {
       dock->setObjectName("cameraViewDock");
       dock->setSceneView(view_);
       addDockWidget(Qt::RightDockWidgetArea, dock);
+      resizeDocks({dock}, {560}, Qt::Horizontal);
+      resizeDocks({dock}, {std::max(400, height() * 2 / 3)}, Qt::Vertical);
     }
     dock->show();
     dock->raise();

@@ -187,17 +187,21 @@ CameraViewDock::CameraViewDock(QWidget* parent) : QDockWidget(tr("Camera View"),
   seed_->setValue(1);
   seed_->setPrefix(tr("seed "));
   for (QWidget* w :
-       std::initializer_list<QWidget*>{imageButton, folderButton, back_, forward_, play_,
-                                       liveSource_, liveButton, rendererButton, seed_})
+       std::initializer_list<QWidget*>{imageButton, folderButton, back_, forward_, play_})
     sources->addWidget(w);
   sources->addStretch(1);
   layout->addLayout(sources);
+  auto* sources2 = new QHBoxLayout;
+  for (QWidget* w : std::initializer_list<QWidget*>{liveSource_, liveButton, rendererButton, seed_})
+    sources2->addWidget(w);
+  sources2->addStretch(1);
+  layout->addLayout(sources2);
 
   auto* split = new QSplitter(Qt::Vertical);
   image_ = new LedImageView;
   split->addWidget(image_);
   auto* lower = new QWidget;
-  auto* lowerLayout = new QHBoxLayout(lower);
+  auto* lowerLayout = new QVBoxLayout(lower);
   lowerLayout->setContentsMargins(0, 0, 0, 0);
   poses_ = new QTextBrowser;
   poses_->setObjectName("cameraViewPoses");
@@ -207,7 +211,7 @@ CameraViewDock::CameraViewDock(QWidget* parent) : QDockWidget(tr("Camera View"),
   auto* place = new QGroupBox(tr("Camera in the scene"));
   place->setToolTip(
       tr("The camera's pose in the scene frame: position and roll/pitch/yaw (z-y-x) of its "
-         "axes (x right, y down, z forward); the default looks down at the origin from 2 m"));
+         "axes (x right, y down, z forward); the default looks down at the origin from 1 m"));
   auto* placeLayout = new QGridLayout(place);
   const char* names[6] = {"x (m)", "y (m)", "z (m)", "roll (°)", "pitch (°)", "yaw (°)"};
   for (int k = 0; k < 6; ++k) {
@@ -219,7 +223,7 @@ CameraViewDock::CameraViewDock(QWidget* parent) : QDockWidget(tr("Camera View"),
     placeLayout->addWidget(new QLabel(tr(names[k])), k % 3, (k / 3) * 2);
     placeLayout->addWidget(placement_[k], k % 3, (k / 3) * 2 + 1);
   }
-  placement_[2]->setValue(2.0);
+  placement_[2]->setValue(1.0);
   placement_[3]->setValue(180.0);
   ellipses_ = new QCheckBox(tr("1σ ellipses (× 20)"));
   ellipses_->setChecked(true);
@@ -281,6 +285,7 @@ CameraViewDock::CameraViewDock(QWidget* parent) : QDockWidget(tr("Camera View"),
   connect(ellipses_, &QCheckBox::toggled, image_, &LedImageView::setEllipses);
   for (QDoubleSpinBox* b : placement_)
     connect(b, &QDoubleSpinBox::valueChanged, this, [this] { updateScene(); });
+  refresh();  // the session's first snapshot: the built-in camera and patterns
 }
 
 CameraViewDock::~CameraViewDock() {

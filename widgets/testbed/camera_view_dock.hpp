@@ -53,8 +53,9 @@ class LedImageView : public QWidget {
 /// The estimated vehicles are drawn in the 3-D view (setSceneView) through the camera
 /// placement: the camera's pose in the scene frame, position (m) and roll/pitch/yaw
 /// (degrees, R = Rz(yaw) Ry(pitch) Rx(roll), camera axes x right, y down, z forward →
-/// scene axes). The default, (0, 0, 2) m and roll 180°, looks straight down at the origin
-/// from 2 m, image right along scene x and image down along scene −y. A vehicle's scene
+/// scene axes). The default, (0, 0, 1) m and roll 180°, looks straight down at the origin
+/// from 1 m (the renderer's vehicle, 1 m in front of the camera, lands near the origin),
+/// image right along scene x and image down along scene −y. A vehicle's scene
 /// pose is T_scene←camera · T_camera←body.
 ///
 /// All tracking runs on a testbed::CameraViewSession worker; the dock shows its latest

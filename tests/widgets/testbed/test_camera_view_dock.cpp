@@ -18,8 +18,8 @@ class TestCameraViewDock : public QObject {
   // The renderer source: the dock shows the first vehicle's pose within the acceptance
   // limits at 1 m, doubled for one frame (1 mm across, 8 mm in depth, 1°), of the
   // renderer's truth, with its 1σ; the vehicle out of view says "no pose: …"; the scene
-  // pose is the placement times the camera pose (default: 2 m above the origin, looking
-  // down: camera (x, y, z) is scene (x, −y, 2 − z)).
+  // pose is the placement times the camera pose (default: 1 m above the origin, looking
+  // down: camera (x, y, z) is scene (x, −y, 1 − z)).
   void rendererPoseMatchesTheTruth() {
     CameraViewDock dock;
     dock.resize(900, 800);
@@ -48,7 +48,7 @@ class TestCameraViewDock : public QObject {
     const auto scene = dock.sceneVehicles();
     QCOMPARE(scene.size(), std::size_t{1});
     const Eigen::Vector3d t = v.estimate.t;
-    QVERIFY((scene[0].pose.translation() - Eigen::Vector3d(t.x(), -t.y(), 2.0 - t.z())).norm() <
+    QVERIFY((scene[0].pose.translation() - Eigen::Vector3d(t.x(), -t.y(), 1.0 - t.z())).norm() <
             1e-9);
     QCOMPARE(scene[0].leds.size(), std::size_t{8});
   }
