@@ -39,6 +39,7 @@
 #include "widgets/planning/planner_runner.hpp"
 #include "widgets/planning/playback_bar.hpp"
 #include "widgets/planning/results_panel.hpp"
+#include "widgets/testbed/camera_view_dock.hpp"
 #include "widgets/view/scene_view.hpp"
 
 using namespace cubeplan;
@@ -152,6 +153,16 @@ void TestMainWindow::opensWithDocksAndMenus() {
   action(&w, "actionCameraCalibration")->trigger();
   auto* calibration = w.findChild<QWidget*>("calibrationPanel");
   QVERIFY(calibration != nullptr && calibration->isWindow() && calibration->isVisible());
+  // Testbed > Camera View opens the camera view dock; on the renderer its vehicle appears
+  // in the 3-D view.
+  action(&w, "actionCameraView")->trigger();
+  auto* camera = w.findChild<cubeplan::widgets::CameraViewDock*>("cameraViewDock");
+  QVERIFY(camera != nullptr && camera->isVisible());
+  camera->setFrameInterval(0.01);
+  camera->openRenderer(2);
+  QTRY_VERIFY_WITH_TIMEOUT(w.sceneView()->estimatedVehicles().size() == 1, 60000);
+  QCOMPARE(w.sceneView()->estimatedVehicles().front().name, QString("chaser"));
+  camera->closeSource();
 }
 
 void TestMainWindow::examplesViaTheMenu() {
