@@ -1,43 +1,16 @@
 #include "testbed/calibration_session.hpp"
 
 #include <algorithm>
-#include <cctype>
 #include <filesystem>
-#include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <system_error>
+
+#include "testbed/video_source.hpp"
 
 namespace cubeplan::testbed {
 
 namespace {
 
 namespace fs = std::filesystem;
-
-/// A camera frame as an 8-bit image (grey stays grey; anything else becomes B, G, R).
-Image frameToImage(const cv::Mat& frame) {
-  cv::Mat m = frame;
-  if (m.depth() != CV_8U) {
-    double lo = 0, hi = 0;
-    cv::minMaxLoc(m.reshape(1), &lo, &hi);
-    m.convertTo(m, CV_8U, hi > lo ? 255.0 / (hi - lo) : 1.0, hi > lo ? -lo * 255.0 / (hi - lo) : 0);
-  }
-  if (m.channels() == 4)
-    cv::cvtColor(m, m, cv::COLOR_BGRA2BGR);
-  else if (m.channels() == 2)
-    cv::cvtColor(m, m, cv::COLOR_BGR5652BGR);
-  Image image;
-  image.width = m.cols;
-  image.height = m.rows;
-  image.channels = m.channels();
-  const std::size_t row = static_cast<std::size_t>(m.cols) * m.channels();
-  image.pixels.resize(row * static_cast<std::size_t>(m.rows));
-  for (int y = 0; y < m.rows; ++y)
-    std::copy(
-        m.ptr<std::uint8_t>(y), m.ptr<std::uint8_t>(y) + row,
-        image.pixels.begin() + static_cast<std::ptrdiff_t>(row * static_cast<std::size_t>(y)));
-  return image;
-}
 
 double meanMotion(const Detection& a, const Detection& b) {
   double sum = 0.0;
@@ -61,7 +34,7 @@ struct CalibrationSession::State {
   Detection currentDetection;
   std::string currentLabel;
   int selected = -1;
-  std::unique_ptr<cv::VideoCapture> camera;
+  std::unique_ptr<VideoSource> camera;
   std::string cameraSource;
   long framesRead = 0;
   int stillFrames = 0;
@@ -171,14 +144,13 @@ struct CalibrationSession::State {
   }
 
   void grabFrame() {
-    cv::Mat frame;
-    bool ok = false;
+    std::optional<Image> frame;
     try {
-      ok = camera->read(frame) && !frame.empty();
-    } catch (const cv::Exception& e) {
-      errors.push_back("camera '" + cameraSource + "': " + e.err);
+      frame = camera->read();
+    } catch (const VideoSourceError& e) {
+      errors.push_back(e.what());
     }
-    if (!ok) {
+    if (!frame) {
       if (framesRead == 0)
         errors.push_back("camera '" + cameraSource + "': no frames");
       status = "camera '" + cameraSource + "' closed after " + std::to_string(framesRead) +
@@ -187,7 +159,7 @@ struct CalibrationSession::State {
       return;
     }
     ++framesRead;
-    auto image = std::make_shared<const Image>(frameToImage(frame));
+    auto image = std::make_shared<const Image>(std::move(*frame));
     Detection d = detectBoard(*image, board);
     current = image;
     currentDetection = d;
@@ -418,23 +390,11 @@ void CalibrationSession::setMaxLiveViews(int views) {
 
 void CalibrationSession::openCamera(const std::string& source) {
   post([source](State& s) {
-    auto cam = std::make_unique<cv::VideoCapture>();
-    const bool index = !source.empty() && source.size() < 4 &&
-                       std::all_of(source.begin(), source.end(),
-                                   [](unsigned char c) { return std::isdigit(c) != 0; });
+    std::unique_ptr<VideoSource> cam;
     try {
-      if (index)
-        cam->open(std::stoi(source));
-      else
-        cam->open(source);
-    } catch (const cv::Exception& e) {
-      s.errors.push_back("camera '" + source + "': " + e.err);
-      return;
-    }
-    if (!cam->isOpened()) {
-      s.errors.push_back("camera '" + source +
-                         "': cannot open it (no such device, file or "
-                         "stream)");
+      cam = std::make_unique<VideoSource>(source);
+    } catch (const VideoSourceError& e) {
+      s.errors.push_back(e.what());
       return;
     }
     s.camera = std::move(cam);
