@@ -25,8 +25,9 @@ const char* const kCalibrateUsage =
             zero-tangential, fix-k3, rational-model. Writes atomically
             DIR/camera.yml (OpenCV FileStorage) and DIR/camera_info.yaml (ROS
             camera_info); prints the RMS, K and D with 95 % intervals, the worst
-            views and whether the views are enough by OpenCV interactive-
-            calibration's and ROS camera_calibration's rules.
+            views, ROS's linearity error (undistorted corners from their rows'
+            and columns' lines) and whether the views are enough by OpenCV
+            interactive-calibration's and ROS camera_calibration's rules.
 )";
 
 namespace {

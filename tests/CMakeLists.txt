@@ -209,7 +209,7 @@ cli_exit(plots.bench_study_option_needs_study 2 bench --placements 2)
 set(calib ${CMAKE_CURRENT_SOURCE_DIR}/data/calib)
 file(GLOB calib_images ${calib}/left*.jpg)
 cli_case(calibrate_sample
-         "RMS reprojection error: 0\\.39[0-9]* px over 13 views.*worst views \\(RMS px\\): left02\\.jpg.*NOT enough by OpenCV interactive-calibration.*NOT enough by ROS camera_calibration.*wrote .*camera\\.yml, .*camera_info\\.yaml"
+         "RMS reprojection error: 0\\.39[0-9]* px over 13 views.*worst views \\(RMS px\\): left02\\.jpg.*linearity error \\(ROS.*0\\.1[0-9]* px RMS; least straight views: left02\\.jpg.*NOT enough by OpenCV interactive-calibration.*NOT enough by ROS camera_calibration.*wrote .*camera\\.yml, .*camera_info\\.yaml"
          calibrate --board 9x6 --square 0.025 --out ${out}/calib ${calib_images})
 cli_case(calibrate_folder_fix_aspect "flags: fix-aspect-ratio.*RMS reprojection error: 0\\.39"
          calibrate --board 9x6 --square 0.025 --flags fix-aspect-ratio --out ${out}/calib-a ${calib})
