@@ -1,6 +1,7 @@
 // `cubeplan-cli vpe`: LED-marker pose estimation of image files, and its acceptance bench.
 #include "app/vpe_command.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -160,8 +161,34 @@ int runBench(long long frames, std::uint64_t seed) {
   line("lateral error RMS", cold.lateralRms * 1e3, 1.0, "mm");
   line("depth error RMS", cold.depthRms * 1e3, 8.0, "mm");
   line("rotation error RMS", cold.rotationRmsDeg, 1.0, "deg");
-  std::printf("  %-44s %9.1f %%\n", "frames with every error within 2x the limits",
+  // The combined criterion per frame: the right vehicle and lateral <= 1 mm, |depth| <=
+  // 8 mm, rotation <= 1 deg; beside it the same frames solved from their true
+  // correspondences (the noise floor of 0.3 px on the LEDs the frame shows).
+  int missed = 0, spuriousIn = 0, misassigned = 0, failLat = 0, failDepth = 0, failRot = 0,
+      floorToo = 0;
+  for (const tb::LedTrialFrame& f : cold.perFrame) {
+    if (f.within)
+      continue;
+    ++missed;
+    if (!f.found)
+      continue;
+    failLat += f.lateral > 2 * 0.5e-3 ? 1 : 0;
+    failDepth += std::abs(f.depth) > 2 * 4e-3 ? 1 : 0;
+    failRot += f.rotationDeg > 2 * 0.5 ? 1 : 0;
+    spuriousIn += f.spuriousInliers > 0 ? 1 : 0;
+    misassigned += f.misassigned > 0 ? 1 : 0;
+    floorToo += f.oracleWithin ? 0 : 1;
+  }
+  std::printf("  %-44s %9.1f %%\n", "right vehicle, every error within 2x, frames",
               100.0 * cold.withinTwice);
+  std::printf("  %-44s %9.1f %%\n", "  noise floor: same, true correspondences",
+              100.0 * cold.oracleWithinTwice);
+  std::printf(
+      "  the %d frames outside: %d without the right vehicle; of the rest lateral %d, depth "
+      "%d,\n  rotation %d over 2x; a spurious blob taken in %d, an LED mis-assigned in %d; %d "
+      "outside\n  with the true correspondences too\n",
+      missed, cold.frames - cold.found, failLat, failDepth, failRot, spuriousIn, misassigned,
+      floorToo);
   line("cold start, median", tb::quantile(cold.frameMs, 0.5), 50.0, "ms");
   line("cold start, p99", tb::quantile(cold.frameMs, 0.99), 50.0, "ms");
   std::printf("times are CPU time of the one thread that runs the tracker; %s\n",

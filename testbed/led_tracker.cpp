@@ -433,6 +433,71 @@ struct Context {
   const std::vector<LedSpot>& spots;
 };
 
+// SQPnP, refined by Levenberg–Marquardt, on body points seen at pinhole pixels; false
+// with the reason when the solver finds nothing or throws.
+bool solveSqpnpLm(const Eigen::Matrix3d& Km, const std::vector<Eigen::Vector3d>& body,
+                  const std::vector<Eigen::Vector2d>& px, Eigen::Matrix3d& R, Eigen::Vector3d& t,
+                  std::string& reason) {
+  const cv::Matx33d K = toCv(Km);
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> img;
+  for (std::size_t i = 0; i < body.size(); ++i) {
+    obj.emplace_back(body[i].x(), body[i].y(), body[i].z());
+    img.emplace_back(px[i].x(), px[i].y());
+  }
+  cv::Mat rvec(3, 1, CV_64F), tvec(3, 1, CV_64F);
+  try {
+    if (!cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_SQPNP)) {
+      reason = "SQPnP found no pose for the matched LEDs";
+      return false;
+    }
+    rvec.convertTo(rvec, CV_64F);
+    tvec.convertTo(tvec, CV_64F);
+    cv::solvePnPRefineLM(obj, img, K, cv::noArray(), rvec, tvec);
+  } catch (const cv::Exception& e) {
+    reason = std::string("the pose solver failed: ") + e.what();
+    return false;
+  }
+  cv::Matx33d Rcv;
+  cv::Rodrigues(rvec, Rcv);
+  for (int r = 0; r < 3; ++r) {
+    t[r] = tvec.at<double>(r);
+    for (int c = 0; c < 3; ++c)
+      R(r, c) = Rcv(r, c);
+  }
+  return true;
+}
+
+// The covariance of [δθ; δt] at (R, t): σ² (JᵀJ)⁻¹, J the Jacobian of the pinhole pixels,
+// σ² = SSR / (2N − 6) but at least minSigmaPx²; `rms` gets the RMS residual.
+Eigen::Matrix<double, 6, 6> poseCovariance(const Eigen::Matrix3d& Km,
+                                           const std::vector<Eigen::Vector3d>& body,
+                                           const std::vector<Eigen::Vector2d>& px,
+                                           const Eigen::Matrix3d& R, const Eigen::Vector3d& t,
+                                           double minSigmaPx, double& rms) {
+  double ssr = 0.0;
+  Eigen::Matrix<double, 6, 6> JtJ = Eigen::Matrix<double, 6, 6>::Zero();
+  for (std::size_t i = 0; i < body.size(); ++i) {
+    const Eigen::Vector3d rx = R * body[i];
+    const Eigen::Vector3d p = rx + t;
+    ssr += (px[i] - pinhole(Km, p)).squaredNorm();
+    const double z = p.z();
+    Eigen::Matrix<double, 2, 3> dudp;
+    dudp << Km(0, 0) / z, Km(0, 1) / z, -(Km(0, 0) * p.x() + Km(0, 1) * p.y()) / (z * z), 0.0,
+        Km(1, 1) / z, -Km(1, 1) * p.y() / (z * z);
+    Eigen::Matrix<double, 3, 6> dpdx;
+    dpdx << -so3::hat(rx), Eigen::Matrix3d::Identity();
+    const Eigen::Matrix<double, 2, 6> J = dudp * dpdx;
+    JtJ += J.transpose() * J;
+  }
+  const int n = static_cast<int>(body.size());
+  rms = n > 0 ? std::sqrt(ssr / n) : 0.0;
+  const int dof = 2 * n - 6;
+  const double sigma2 = std::max(dof > 0 ? ssr / dof : 0.0, minSigmaPx * minSigmaPx);
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(JtJ);
+  return sigma2 * ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
+}
+
 // Matches each LED of `leds` at (R, t) to the nearest free spot within `radius` px, one
 // spot per LED, nearest pairs first. `available[s]` says whether spot s may be used.
 Matches matchNearest(const Context& ctx, const std::vector<Eigen::Vector3d>& leds,
@@ -479,8 +544,6 @@ int countMatches(const Matches& m) {
 Fit fitPose(const Context& ctx, const LedVehicle& v, int minInliers, Matches matches,
             const std::vector<bool>& available) {
   Fit fit;
-  const cv::Matx33d K = toCv(ctx.camera.K);
-  cv::Mat rvec(3, 1, CV_64F), tvec(3, 1, CV_64F);
   std::vector<bool> rejected(v.leds.size(), false);
   for (int round = 0; round < 6; ++round) {
     const int count = countMatches(matches);
@@ -490,34 +553,18 @@ Fit fitPose(const Context& ctx, const LedVehicle& v, int minInliers, Matches mat
                    " LEDs matched, a pose needs " + std::to_string(minInliers);
       return fit;
     }
-    std::vector<cv::Point3d> obj;
-    std::vector<cv::Point2d> img;
+    std::vector<Eigen::Vector3d> obj;
+    std::vector<Eigen::Vector2d> img;
     for (std::size_t i = 0; i < matches.size(); ++i)
       if (matches[i] >= 0) {
-        obj.emplace_back(v.leds[i].x(), v.leds[i].y(), v.leds[i].z());
-        const Eigen::Vector2d& u = ctx.spots[static_cast<std::size_t>(matches[i])].undistorted;
-        img.emplace_back(u.x(), u.y());
+        obj.push_back(v.leds[i]);
+        img.push_back(ctx.spots[static_cast<std::size_t>(matches[i])].undistorted);
       }
-    try {
-      if (!cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_SQPNP)) {
-        fit.status = PoseStatus::PoorFit;
-        fit.reason = "SQPnP found no pose for the matched LEDs";
-        return fit;
-      }
-      rvec.convertTo(rvec, CV_64F);
-      tvec.convertTo(tvec, CV_64F);
-      cv::solvePnPRefineLM(obj, img, K, cv::noArray(), rvec, tvec);
-    } catch (const cv::Exception& e) {
+    std::string why;
+    if (!solveSqpnpLm(ctx.camera.K, obj, img, fit.R, fit.t, why)) {
       fit.status = PoseStatus::PoorFit;
-      fit.reason = std::string("the pose solver failed: ") + e.what();
+      fit.reason = why;
       return fit;
-    }
-    cv::Matx33d Rcv;
-    cv::Rodrigues(rvec, Rcv);
-    for (int r = 0; r < 3; ++r) {
-      fit.t[r] = tvec.at<double>(r);
-      for (int c = 0; c < 3; ++c)
-        fit.R(r, c) = Rcv(r, c);
     }
     // Matches redone at the refined pose; then the worst residual above outlierPx (a
     // merged or stray spot) is dropped for good.
@@ -525,18 +572,39 @@ Fit fitPose(const Context& ctx, const LedVehicle& v, int minInliers, Matches mat
     for (std::size_t i = 0; i < again.size(); ++i)
       if (rejected[i])
         again[i] = -1;
+    // A spot that an unmatched LED's reprojection also falls on (within hitPx) may be two
+    // LEDs' spots merged into one, its centre between them (a bias of up to a pixel that
+    // the 1 px residual test cannot see): it is not used while 5 LEDs or more remain, and
+    // after such a drop the residual test leaves 5 as well.
+    std::vector<Eigen::Vector2d> reproj(v.leds.size());
+    for (std::size_t i = 0; i < v.leds.size(); ++i)
+      reproj[i] = pinhole(ctx.camera.K, fit.R * v.leds[i] + fit.t);
+    const Matches unshared = again;
+    bool merged = false;
+    for (std::size_t i = 0; i < again.size(); ++i) {
+      if (unshared[i] < 0)
+        continue;
+      const Eigen::Vector2d& u = ctx.spots[static_cast<std::size_t>(unshared[i])].undistorted;
+      for (std::size_t j = 0; j < again.size(); ++j)
+        if (j != i && unshared[j] < 0 && (reproj[j] - u).norm() <= ctx.options.hitPx &&
+            countMatches(again) > 5) {
+          merged = true;
+          again[i] = -1;
+          rejected[i] = true;
+          break;
+        }
+    }
     int worst = -1;
     double worstD = ctx.options.outlierPx;
     for (std::size_t i = 0; i < again.size(); ++i) {
       if (again[i] < 0)
         continue;
-      const double d = (ctx.spots[static_cast<std::size_t>(again[i])].undistorted -
-                        pinhole(ctx.camera.K, fit.R * v.leds[i] + fit.t))
-                           .norm();
+      const double d =
+          (ctx.spots[static_cast<std::size_t>(again[i])].undistorted - reproj[i]).norm();
       if (d > worstD)
         worstD = d, worst = static_cast<int>(i);
     }
-    if (worst >= 0 && countMatches(again) > 4) {
+    if (worst >= 0 && countMatches(again) > (merged ? 5 : 4)) {
       again[static_cast<std::size_t>(worst)] = -1;
       rejected[static_cast<std::size_t>(worst)] = true;
     }
@@ -546,32 +614,17 @@ Fit fitPose(const Context& ctx, const LedVehicle& v, int minInliers, Matches mat
   }
   fit.matches = matches;
   fit.inliers = countMatches(matches);
-  // Residuals and the Jacobian of the pinhole pixels with respect to [δθ; δt].
-  const Eigen::Matrix3d& Km = ctx.camera.K;
-  double ssr = 0.0;
-  Eigen::Matrix<double, 6, 6> JtJ = Eigen::Matrix<double, 6, 6>::Zero();
-  for (std::size_t i = 0; i < matches.size(); ++i) {
-    if (matches[i] < 0)
-      continue;
-    const Eigen::Vector3d rx = fit.R * v.leds[i];
-    const Eigen::Vector3d p = rx + fit.t;
-    const Eigen::Vector2d u = pinhole(Km, p);
-    ssr += (ctx.spots[static_cast<std::size_t>(matches[i])].undistorted - u).squaredNorm();
-    const double z = p.z();
-    Eigen::Matrix<double, 2, 3> dudp;
-    dudp << Km(0, 0) / z, Km(0, 1) / z, -(Km(0, 0) * p.x() + Km(0, 1) * p.y()) / (z * z), 0.0,
-        Km(1, 1) / z, -Km(1, 1) * p.y() / (z * z);
-    Eigen::Matrix<double, 3, 6> dpdx;
-    dpdx << -so3::hat(rx), Eigen::Matrix3d::Identity();
-    const Eigen::Matrix<double, 2, 6> J = dudp * dpdx;
-    JtJ += J.transpose() * J;
+  {
+    std::vector<Eigen::Vector3d> obj;
+    std::vector<Eigen::Vector2d> img;
+    for (std::size_t i = 0; i < matches.size(); ++i)
+      if (matches[i] >= 0) {
+        obj.push_back(v.leds[i]);
+        img.push_back(ctx.spots[static_cast<std::size_t>(matches[i])].undistorted);
+      }
+    fit.covariance =
+        poseCovariance(ctx.camera.K, obj, img, fit.R, fit.t, ctx.options.minSigmaPx, fit.rms);
   }
-  fit.rms = std::sqrt(ssr / fit.inliers);
-  const int dof = 2 * fit.inliers - 6;
-  const double sigma2 =
-      std::max(dof > 0 ? ssr / dof : 0.0, ctx.options.minSigmaPx * ctx.options.minSigmaPx);
-  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(JtJ);
-  fit.covariance = sigma2 * ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
   std::ostringstream s;
   s.precision(3);
   if (fit.inliers < minInliers) {
@@ -602,6 +655,23 @@ struct Hypothesis {
 };
 
 }  // namespace
+
+LedPoseSolution solveLedPose(const CameraModel& camera, const std::vector<Eigen::Vector3d>& body,
+                             const std::vector<Eigen::Vector2d>& undistorted, double minSigmaPx) {
+  LedPoseSolution out;
+  if (body.size() != undistorted.size() || body.size() < 4) {
+    out.reason = std::to_string(body.size()) + " body points and " +
+                 std::to_string(undistorted.size()) + " pixels: a pose needs 4 pairs or more";
+    return out;
+  }
+  if (!solveSqpnpLm(camera.K, body, undistorted, out.R, out.t, out.reason))
+    return out;
+  out.covariance = poseCovariance(camera.K, body, undistorted, out.R, out.t, minSigmaPx, out.rmsPx);
+  out.ok = out.covariance.allFinite();
+  if (!out.ok)
+    out.reason = "the pose covariance is not finite";
+  return out;
+}
 
 LedTracker::LedTracker(CameraModel camera, std::vector<LedVehicle> vehicles,
                        LedTrackerOptions options, FrameProvider provider)

@@ -124,6 +124,25 @@ int solveP3P(const std::array<Eigen::Vector3d, 3>& body,
              const std::array<Eigen::Vector3d, 3>& bearing, std::array<Eigen::Matrix3d, 4>& R,
              std::array<Eigen::Vector3d, 4>& t);
 
+/// A pose solved from given correspondences by the tracker's own solver.
+struct LedPoseSolution {
+  bool ok = false;
+  std::string reason;  ///< why not, when !ok
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  double rmsPx = 0.0;  ///< RMS residual in the pinhole image, px
+};
+
+/// The tracker's pose fit (cv::solvePnP with SOLVEPNP_SQPNP, cv::solvePnPRefineLM, the
+/// covariance σ² (JᵀJ)⁻¹ with σ² = SSR / (2N − 6), at least minSigmaPx²) on given
+/// correspondences: `body[i]` seen at `undistorted[i]` (pinhole pixels of camera.K), at
+/// least 4. No matching and no outlier rejection: what the tracker would get were its
+/// correspondences right (the noise floor of the trials).
+LedPoseSolution solveLedPose(const CameraModel& camera, const std::vector<Eigen::Vector3d>& body,
+                             const std::vector<Eigen::Vector2d>& undistorted,
+                             double minSigmaPx = 0.05);
+
 /// The LED tracker: one camera, the vehicles of a pattern file.
 ///
 /// Thread-safety: as PoseSource. process() and next() change the tracks and must not run

@@ -116,7 +116,7 @@ LedTrialStats runLedTrials(const LedTrialOptions& o, const LedAccuracyLimits& li
   LedTracker tracker(camera, patterns, o.tracker);
   LedTrialStats st;
   double sLat = 0, sDepth = 0, sRot = 0, sCentroid = 0, sNees = 0;
-  int within = 0;
+  int within = 0, oracleWithin = 0;
   for (int k = 0; k < o.frames; ++k) {
     const double time = k / 30.0;
     int visible = 0;
@@ -141,13 +141,25 @@ LedTrialStats runLedTrials(const LedTrialOptions& o, const LedAccuracyLimits& li
     st.frameMs.push_back(1e3 * static_cast<double>(c1.tv_sec - c0.tv_sec) +
                          1e-6 * static_cast<double>(c1.tv_nsec - c0.tv_nsec));
     ++st.frames;
-    // Centroids of isolated spots against where they were drawn.
+    // Each detected spot's identity: the LED (index) or spurious blob (−2) drawn nearest
+    // it within 1.5 px, else −1. Centroids of isolated spots against where they were drawn.
+    const LedVehicle& pattern = patterns[static_cast<std::size_t>(visible)];
     std::vector<Eigen::Vector2d> drawn;
+    std::vector<int> drawnId;
     for (const RenderedLed& l : frame.leds)
-      if (l.visible)
+      if (l.visible) {
         drawn.push_back(l.centre);
-    drawn.insert(drawn.end(), frame.spurious.begin(), frame.spurious.end());
-    for (const LedSpot& s : r.detection.spots) {
+        drawnId.push_back(l.led);
+      }
+    for (const Eigen::Vector2d& c : frame.spurious) {
+      drawn.push_back(c);
+      drawnId.push_back(-2);
+    }
+    std::vector<int> spotId(r.detection.spots.size(), -1);
+    std::vector<Eigen::Vector3d> trueBody;
+    std::vector<Eigen::Vector2d> truePx;
+    for (std::size_t si = 0; si < r.detection.spots.size(); ++si) {
+      const LedSpot& s = r.detection.spots[si];
       std::size_t nearest = drawn.size();
       double dn = 1e9, second = 1e9;
       for (std::size_t i = 0; i < drawn.size(); ++i) {
@@ -162,10 +174,45 @@ LedTrialStats runLedTrials(const LedTrialOptions& o, const LedAccuracyLimits& li
       }
       if (dn > 1.5)
         nearest = drawn.size();
+      if (nearest < drawn.size()) {
+        spotId[si] = drawnId[nearest];
+        if (drawnId[nearest] >= 0) {
+          trueBody.push_back(pattern.leds[static_cast<std::size_t>(drawnId[nearest])]);
+          truePx.push_back(s.undistorted);
+        }
+      }
       if (nearest < drawn.size() && second >= 8.0) {
         sCentroid += (s.pixel - drawn[nearest]).squaredNorm();
         st.centroidSamples += 2;
       }
+    }
+    auto withinTwice = [&](double lat, double depth, double rotDeg) {
+      return lat <= 2 * lim.lateral && std::abs(depth) <= 2 * lim.depth &&
+             rotDeg <= 2 * lim.rotationDeg;
+    };
+    LedTrialFrame tf;
+    tf.visibleLeds = static_cast<int>(trueBody.size());
+    if (const LedPoseSolution floor = solveLedPose(camera, trueBody, truePx, o.tracker.minSigmaPx);
+        floor.ok) {
+      const Eigen::Vector3d dt = truth.t - floor.t;
+      tf.oracle = true;
+      tf.oracleLateral = std::hypot(dt.x(), dt.y());
+      tf.oracleDepth = dt.z();
+      tf.oracleRotationDeg =
+          so3::log(truth.R * floor.R.transpose()).norm() * 180.0 / std::numbers::pi;
+      tf.oracleWithin = withinTwice(tf.oracleLateral, tf.oracleDepth, tf.oracleRotationDeg);
+    }
+    if (tf.oracleWithin)
+      ++oracleWithin;
+    const std::vector<int>& spotOfLed = r.matches[static_cast<std::size_t>(visible)].spotOfLed;
+    for (std::size_t i = 0; i < spotOfLed.size(); ++i) {
+      if (spotOfLed[i] < 0)
+        continue;
+      const int id = spotId[static_cast<std::size_t>(spotOfLed[i])];
+      if (id == -2)
+        ++tf.spuriousInliers;
+      else if (id != static_cast<int>(i))
+        ++tf.misassigned;
     }
     bool wrong = false;
     for (std::size_t v = 0; v < r.frame.poses.size(); ++v)
@@ -173,8 +220,10 @@ LedTrialStats runLedTrials(const LedTrialOptions& o, const LedAccuracyLimits& li
         wrong = true;
     st.wrongVehicle += wrong ? 1 : 0;
     const PoseEstimate& e = r.frame.poses[static_cast<std::size_t>(visible)];
-    if (!e.found())
+    if (!e.found()) {
+      st.perFrame.push_back(tf);
       continue;
+    }
     ++st.found;
     const Eigen::Vector3d dt = truth.t - e.t;
     const Eigen::Vector3d dth = so3::log(truth.R * e.R.transpose());
@@ -189,9 +238,15 @@ LedTrialStats runLedTrials(const LedTrialOptions& o, const LedAccuracyLimits& li
     if (lat > 10 * lim.lateral || std::abs(dt.z()) > 10 * lim.depth ||
         rotDeg > 10 * lim.rotationDeg)
       ++st.wrongStatus;
-    if (!wrong && lat <= 2 * lim.lateral && std::abs(dt.z()) <= 2 * lim.depth &&
-        rotDeg <= 2 * lim.rotationDeg)
+    tf.found = true;
+    tf.lateral = lat;
+    tf.depth = dt.z();
+    tf.rotationDeg = rotDeg;
+    tf.inliers = e.inliers;
+    tf.within = !wrong && withinTwice(lat, dt.z(), rotDeg);
+    if (tf.within)
       ++within;
+    st.perFrame.push_back(tf);
   }
   if (st.found > 0) {
     st.lateralRms = std::sqrt(sLat / st.found);
@@ -202,6 +257,7 @@ LedTrialStats runLedTrials(const LedTrialOptions& o, const LedAccuracyLimits& li
   if (st.centroidSamples > 0)
     st.centroidRms = std::sqrt(sCentroid / st.centroidSamples);
   st.withinTwice = st.frames > 0 ? static_cast<double>(within) / st.frames : 0.0;
+  st.oracleWithinTwice = st.frames > 0 ? static_cast<double>(oracleWithin) / st.frames : 0.0;
   return st;
 }
 

@@ -41,6 +41,24 @@ struct LedAccuracyLimits {
   double rotationDeg = 0.5;
 };
 
+/// One frame of a trial, for diagnosis: the estimate's errors, how its LEDs were matched,
+/// and the noise floor: the same solver on the frame's true correspondences.
+struct LedTrialFrame {
+  bool found = false;    ///< the visible vehicle got a pose
+  bool within = false;   ///< ... the right vehicle only, every error within 2× the limits
+  double lateral = 0.0;  ///< m
+  double depth = 0.0;    ///< m, signed (truth − estimate)
+  double rotationDeg = 0.0;
+  int visibleLeds = 0;  ///< LEDs drawn that the detector found as their own spot
+  int inliers = 0;
+  int spuriousInliers = 0;  ///< LEDs matched to a spurious blob
+  int misassigned = 0;      ///< LEDs matched to another LED's spot (or to no drawn spot)
+  /// solveLedPose on the true correspondences (every detected LED, no spurious blob).
+  bool oracle = false;
+  bool oracleWithin = false;
+  double oracleLateral = 0.0, oracleDepth = 0.0, oracleRotationDeg = 0.0;
+};
+
 struct LedTrialStats {
   int frames = 0;
   int found = 0;          ///< frames where the visible vehicle got a pose
@@ -54,6 +72,10 @@ struct LedTrialStats {
   double meanNees = 0;  ///< mean of eᵀ Σ⁻¹ e over found frames (6 for a consistent Σ)
   /// Fraction of frames with the right vehicle and its errors within twice the limits.
   double withinTwice = 0;
+  /// The noise floor: the fraction of frames whose pose from the true correspondences
+  /// (solveLedPose on the detected spots of the visible LEDs) is within twice the limits.
+  double oracleWithinTwice = 0;
+  std::vector<LedTrialFrame> perFrame;  ///< one per frame
   /// CPU time of the calling thread in LedTracker::process per frame, ms (one core's
   /// work, independent of what else the machine runs).
   std::vector<double> frameMs;

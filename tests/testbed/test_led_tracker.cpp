@@ -159,6 +159,51 @@ TEST(LedTracker, ClutterAndOcclusion) {
   EXPECT_LE(s.rotationRmsDeg, 2 * 0.5);
 }
 
+// The combined per-frame criterion in clutter (right vehicle, lateral ≤ 1 mm, depth ≤ 8 mm,
+// rotation ≤ 1°) against its noise floor, the same solver on each frame's true
+// correspondences: the tracker stays within 1.5 points of the floor, and an LED matched to
+// a spot not its own (two LEDs' spots merged into one) spoils a pose in at most 1 % of the
+// frames (4 of these 300 before merged spots were left out of the fit, 1 now).
+TEST(LedTracker, ClutterPosesNearTheirNoiseFloor) {
+  tb::LedTrialOptions o = trials(300, 1.0, false);
+  o.patterns = 2;
+  o.render.spuriousBlobs = 2;
+  o.render.randomOccluded = 1;
+  const tb::LedTrialStats s = tb::runLedTrials(o);
+  int spoiled = 0, floorFound = 0;
+  for (const tb::LedTrialFrame& f : s.perFrame) {
+    floorFound += f.oracle ? 1 : 0;
+    if (f.found && !f.within && f.oracleWithin && (f.misassigned > 0 || f.spuriousInliers > 0))
+      ++spoiled;
+  }
+  std::printf("clutter: within 2x %.3f, noise floor %.3f, spoiled by a wrong match %d of %d\n",
+              s.withinTwice, s.oracleWithinTwice, spoiled, s.frames);
+  ASSERT_EQ(static_cast<int>(s.perFrame.size()), s.frames);
+  EXPECT_EQ(floorFound, s.frames);
+  EXPECT_EQ(s.wrongVehicle, 0);
+  EXPECT_GE(s.withinTwice, s.oracleWithinTwice - 0.015);
+  EXPECT_LE(spoiled, s.frames / 100);
+}
+
+// The tracker's solver on exact correspondences gives the exact pose.
+TEST(LedTracker, SolveLedPoseOnExactCorrespondences) {
+  const tb::CameraModel camera = tb::trialCamera();
+  const auto leds = tb::trialPatterns(1)[0].leds;
+  const Eigen::Matrix3d R = so3::exp(Eigen::Vector3d(0.2, -0.3, 0.1));
+  const Eigen::Vector3d t(0.05, -0.02, 1.1);
+  std::vector<Eigen::Vector2d> px;
+  for (const Eigen::Vector3d& p : leds) {
+    const Eigen::Vector3d q = camera.K * (R * p + t);
+    px.emplace_back(q.x() / q.z(), q.y() / q.z());
+  }
+  const tb::LedPoseSolution sol = tb::solveLedPose(camera, leds, px);
+  ASSERT_TRUE(sol.ok) << sol.reason;
+  EXPECT_LT((sol.t - t).norm(), 1e-9);
+  EXPECT_LT(so3::log(sol.R * R.transpose()).norm(), 1e-9);
+  EXPECT_LT(sol.rmsPx, 1e-6);
+  EXPECT_FALSE(tb::solveLedPose(camera, {leds[0], leds[1], leds[2]}, {px[0], px[1], px[2]}).ok);
+}
+
 // Every unusable frame gets "no pose" with its reason, and no vehicle is reported.
 TEST(LedTracker, BadFramesGiveNoPoseWithTheReason) {
   const tb::CameraModel camera = tb::trialCamera();
