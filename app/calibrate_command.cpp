@@ -25,8 +25,9 @@ const char* const kCalibrateUsage =
             zero-tangential, fix-k3, rational-model. Writes atomically
             DIR/camera.yml (OpenCV FileStorage) and DIR/camera_info.yaml (ROS
             camera_info); prints the RMS, K and D with 95 % intervals, the worst
-            views and whether the views are enough by OpenCV interactive-
-            calibration's and ROS camera_calibration's rules.
+            views, ROS's linearity error (undistorted corners from their rows'
+            and columns' lines) and whether the views are enough by OpenCV
+            interactive-calibration's and ROS camera_calibration's rules.
 )";
 
 namespace {
@@ -223,6 +224,18 @@ int calibrate(const std::vector<std::string>& args) {
   std::printf("worst views (RMS px):");
   for (std::size_t k = 0; k < std::min<std::size_t>(3, order.size()); ++k)
     std::printf(" %s %.3f%s", names[order[k]].c_str(), r.perViewRms[order[k]],
+                k + 1 < std::min<std::size_t>(3, order.size()) ? "," : "");
+  std::printf("\n");
+  // ROS's linearity error: the undistorted corners' distance from their lines.
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return r.perViewLinearity[a] > r.perViewLinearity[b];
+  });
+  std::printf(
+      "linearity error (ROS, undistorted corners from their rows' and columns' lines): "
+      "%.4f px RMS; least straight views:",
+      r.linearity);
+  for (std::size_t k = 0; k < std::min<std::size_t>(3, order.size()); ++k)
+    std::printf(" %s %.3f%s", names[order[k]].c_str(), r.perViewLinearity[order[k]],
                 k + 1 < std::min<std::size_t>(3, order.size()) ? "," : "");
   std::printf("\n");
 

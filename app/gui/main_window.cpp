@@ -32,6 +32,7 @@
 #include <QUndoStack>
 #include <QUrl>
 #include <QVBoxLayout>
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <functional>
@@ -55,6 +56,7 @@
 #include "widgets/planning/results_panel.hpp"
 #include "widgets/plots/chart_render.hpp"
 #include "widgets/testbed/calibration_panel.hpp"
+#include "widgets/testbed/camera_view_dock.hpp"
 #include "widgets/testbed/testbed_dock.hpp"
 #include "widgets/view/scene_view.hpp"
 
@@ -415,6 +417,26 @@ void MainWindow::createMenus() {
       connect(panel, &widgets::TestbedDock::message, this,
               [this](const QString& text) { statusBar()->showMessage(text, 8000); });
       updateTestbedPlan();
+    }
+    dock->show();
+    dock->raise();
+  });
+
+  // The camera view: a dock made on first use (its worker starts then), drawing the
+  // vehicles it estimates into the 3-D view.
+  QAction* cameraView = testbed->addAction(tr("Camera &View"));
+  cameraView->setObjectName("actionCameraView");
+  cameraView->setStatusTip(
+      tr("Track the vehicles' LEDs in images, a folder, a live camera or the renderer"));
+  connect(cameraView, &QAction::triggered, this, [this] {
+    auto* dock = findChild<widgets::CameraViewDock*>("cameraViewDock");
+    if (!dock) {
+      dock = new widgets::CameraViewDock(this);
+      dock->setObjectName("cameraViewDock");
+      dock->setSceneView(view_);
+      addDockWidget(Qt::RightDockWidgetArea, dock);
+      resizeDocks({dock}, {560}, Qt::Horizontal);
+      resizeDocks({dock}, {std::max(400, height() * 2 / 3)}, Qt::Vertical);
     }
     dock->show();
     dock->raise();

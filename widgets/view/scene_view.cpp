@@ -632,6 +632,13 @@ QString SceneView::objectName(ObjectRef ref) const {
   return {};
 }
 
+void SceneView::setEstimatedVehicles(std::vector<EstimatedVehicle> vehicles,
+                                     std::optional<Eigen::Isometry3d> camera) {
+  estimated_ = std::move(vehicles);
+  estimationCamera_ = camera;
+  update();
+}
+
 void SceneView::setSelection(ObjectRef ref) {
   if (!objectExists(ref)) {
     ref = {};
@@ -1239,6 +1246,49 @@ DrawList SceneView::buildDrawList(QSize viewport) const {
     d.translucentLines.push_back(iterationLines_);
   }
 
+  // Vehicles estimated from a camera: LEDs, the pattern's box, body axes; the camera.
+  for (const EstimatedVehicle& v : estimated_) {
+    if (v.leds.empty())
+      continue;
+    Eigen::AlignedBox3d box;
+    for (const Eigen::Vector3d& led : v.leds)
+      box.extend(led);
+    const double dim = std::max(box.sizes().maxCoeff(), 0.02);
+    for (const Eigen::Vector3d& led : v.leds)
+      mesh(d.opaque, sphere_,
+           modelMatrix(v.pose * led, Eigen::Matrix3d::Identity(),
+                       Eigen::Vector3d::Constant(0.06 * dim)),
+           rgba(estimatedColour), Shading::Lit);
+    for (int a = 0; a < 8; ++a)
+      for (int bit = 1; bit < 8; bit <<= 1)
+        if (!(a & bit)) {
+          auto corner = [&](int c) {
+            return Eigen::Vector3d((c & 1) ? box.max().x() : box.min().x(),
+                                   (c & 2) ? box.max().y() : box.min().y(),
+                                   (c & 4) ? box.max().z() : box.min().z());
+          };
+          lines->addSegment(v.pose * corner(a), v.pose * corner(a | bit), rgba(estimatedColour),
+                            1.4f);
+        }
+    for (int k = 0; k < 3; ++k)
+      lines->addSegment(v.pose.translation(),
+                        v.pose.translation() + 0.9 * dim * v.pose.linear().col(k), axisColour[k],
+                        2.0f);
+  }
+  if (estimationCamera_ && !estimated_.empty()) {
+    const Eigen::Isometry3d& c = *estimationCamera_;
+    const double s = 0.12;  // m, the frustum's depth
+    const Eigen::Vector3d o = c.translation();
+    Eigen::Vector3d corners[4];
+    for (int k = 0; k < 4; ++k)
+      corners[k] = c * Eigen::Vector3d(((k == 1 || k == 2) ? 0.66 : -0.66) * s,
+                                       (k >= 2 ? 0.5 : -0.5) * s, s);
+    for (int k = 0; k < 4; ++k) {
+      lines->addSegment(o, corners[k], rgba(estimatedColour), 1.2f);
+      lines->addSegment(corners[k], corners[(k + 1) % 4], rgba(estimatedColour), 1.2f);
+    }
+  }
+
   // The 3-D handle on the selection, drawn over everything.
   if (!selection_.isNone() && objectExists(selection_)) {
     const Eigen::Vector3d p = objectPosition(selection_);
@@ -1619,6 +1669,11 @@ void SceneView::paintOverlay(QPainter& painter, QSize viewport) const {
          infoColours[static_cast<std::size_t>(i)]);
   }
   painter.setFont(font);
+
+  // Names of the vehicles estimated from the camera.
+  for (const EstimatedVehicle& v : estimated_)
+    if (const auto q = at(v.pose.translation()))
+      text(*q + QPointF(12, -10), v.name + QStringLiteral(" (camera)"), estimatedColour);
 
   // Bottom right: orientation of the frame axes.
   const QPointF centre(viewport.width() - 46, viewport.height() - 46);

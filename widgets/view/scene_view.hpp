@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <QColor>
 #include <QImage>
 #include <QOpenGLWidget>
 #include <QPointF>
@@ -147,6 +148,22 @@ class SceneView : public QOpenGLWidget {
   std::optional<double> linkGhostTime() const { return linkGhostTime_; }
   /// The ghost's pose (the plan at linkGhostTime()); nullopt when it is hidden.
   std::optional<Eigen::Isometry3d> linkGhostPose() const;
+  /// A vehicle pose estimated from a camera (Testbed ▸ Camera View), in the scene frame.
+  struct EstimatedVehicle {
+    QString name;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< body → scene frame
+    std::vector<Eigen::Vector3d> leds;                       ///< its LED pattern, body, m
+  };
+  /// Draws `vehicles` (replacing those shown): each LED as a small magenta ball, the
+  /// pattern's bounding box, the body axes and the name ("chaser (camera)") beside it.
+  /// `camera`, when given, is the pose (camera → scene, OpenCV axes: x right, y down,
+  /// z forward) of the camera that saw them, drawn as a small frustum. Empty clears.
+  /// Nothing else in the view changes (no refit, the plan and selection stay).
+  void setEstimatedVehicles(std::vector<EstimatedVehicle> vehicles,
+                            std::optional<Eigen::Isometry3d> camera = std::nullopt);
+  const std::vector<EstimatedVehicle>& estimatedVehicles() const { return estimated_; }
+  /// The colour of the estimated vehicles (LEDs, box, frustum, name).
+  static constexpr QColor estimatedColour{236, 72, 236};
 
   void setSelection(ObjectRef ref);
   ObjectRef selection() const { return selection_; }
@@ -259,6 +276,9 @@ class SceneView : public QOpenGLWidget {
 
   std::shared_ptr<const planner::IterationPaths> iteration_;
   std::shared_ptr<const LineData> iterationLines_;
+
+  std::vector<EstimatedVehicle> estimated_;
+  std::optional<Eigen::Isometry3d> estimationCamera_;
 
   std::vector<Eigen::Vector3d> fitPoints_;  // what fitting keeps in view
   // What the automatic fit frames: fitPoints_ as of the last new scenario, plan, Fit or

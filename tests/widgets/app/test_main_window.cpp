@@ -39,6 +39,7 @@
 #include "widgets/planning/planner_runner.hpp"
 #include "widgets/planning/playback_bar.hpp"
 #include "widgets/planning/results_panel.hpp"
+#include "widgets/testbed/camera_view_dock.hpp"
 #include "widgets/testbed/testbed_dock.hpp"
 #include "widgets/view/scene_view.hpp"
 
@@ -159,6 +160,16 @@ void TestMainWindow::opensWithDocksAndMenus() {
   QVERIFY(testbedDock != nullptr && testbedDock->isVisible());
   auto* testbedPanel = w.findChild<widgets::TestbedDock*>("testbedPanel");
   QVERIFY(testbedPanel != nullptr && !testbedPanel->plan());
+  // Testbed > Camera View opens the camera view dock; on the renderer its vehicle appears
+  // in the 3-D view.
+  action(&w, "actionCameraView")->trigger();
+  auto* camera = w.findChild<cubeplan::widgets::CameraViewDock*>("cameraViewDock");
+  QVERIFY(camera != nullptr && camera->isVisible());
+  camera->setFrameInterval(0.01);
+  camera->openRenderer(2);
+  QTRY_VERIFY_WITH_TIMEOUT(w.sceneView()->estimatedVehicles().size() == 1, 60000);
+  QCOMPARE(w.sceneView()->estimatedVehicles().front().name, QString("chaser"));
+  camera->closeSource();
 }
 
 void TestMainWindow::examplesViaTheMenu() {

@@ -7,3 +7,8 @@ endif()
 if(TARGET cubeplan_widgets_testbed)
   cubeplan_add_qt_test(testbed_dock SOURCES test_testbed_dock.cpp LIBS cubeplan_widgets_testbed)
 endif()
+# The camera view dock on the renderer (offscreen).
+if(TARGET cubeplan_widgets_testbed)
+  cubeplan_add_qt_test(testbed_camera_view_dock SOURCES test_camera_view_dock.cpp
+                       LIBS cubeplan_widgets_testbed)
+endif()
