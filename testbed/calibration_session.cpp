@@ -215,63 +215,37 @@ struct CalibrationSession::State {
 
 CalibrationSession::CalibrationSession(std::function<void()> onSnapshot)
     : onSnapshot_(std::move(onSnapshot)), state_(std::make_unique<State>()) {
-  snapshot_ = std::make_shared<const CalibrationSnapshot>(state_->snapshot(false));
+  mailbox_.publish(std::make_shared<const CalibrationSnapshot>(state_->snapshot(false)));
   worker_ = std::jthread([this](std::stop_token stop) { run(stop); });
 }
 
 CalibrationSession::~CalibrationSession() {
   worker_.request_stop();
-  wake_.notify_all();
+  mailbox_.wake();
   if (worker_.joinable())
     worker_.join();
 }
 
 std::shared_ptr<const CalibrationSnapshot> CalibrationSession::snapshot() const {
-  std::lock_guard lock(mutex_);
-  return snapshot_;
-}
-
-void CalibrationSession::post(Command command) {
-  {
-    std::lock_guard lock(mutex_);
-    queue_.push_back(std::move(command));
-  }
-  wake_.notify_all();
+  return mailbox_.latest();
 }
 
 void CalibrationSession::run(std::stop_token stop) {
   State& s = *state_;
   s.stop = stop;
   while (!stop.stop_requested()) {
-    Command command;
-    {
-      std::unique_lock lock(mutex_);
-      if (!s.camera)
-        wake_.wait(lock, stop, [&] { return !queue_.empty(); });
-      if (stop.stop_requested())
-        break;
-      if (!queue_.empty()) {
-        command = std::move(queue_.front());
-        queue_.pop_front();
-      }
-    }
+    // A live camera grabs between commands; otherwise wait for one.
+    const std::optional<Mailbox::Command> command = mailbox_.take(stop, /*wait=*/!s.camera);
+    if (stop.stop_requested())
+      break;
     if (command)
-      command(s);
+      (*command)(s);
     else if (s.camera)
       s.grabFrame();
     else
       continue;
     ++s.serial;
-    bool busy = false;
-    {
-      std::lock_guard lock(mutex_);
-      busy = !queue_.empty();
-    }
-    auto published = std::make_shared<const CalibrationSnapshot>(s.snapshot(busy));
-    {
-      std::lock_guard lock(mutex_);
-      snapshot_ = std::move(published);
-    }
+    mailbox_.publish(std::make_shared<const CalibrationSnapshot>(s.snapshot(mailbox_.busy())));
     if (onSnapshot_)
       onSnapshot_();
   }

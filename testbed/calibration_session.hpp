@@ -1,11 +1,8 @@
 #pragma once
 
-#include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -13,6 +10,7 @@
 
 #include "testbed/calibration.hpp"
 #include "testbed/image.hpp"
+#include "testbed/worker_mailbox.hpp"
 
 /// An interactive calibration on a worker thread: views come from image files (or
 /// folders) and from a live camera (cv::VideoCapture: a device index such as "0", or a
@@ -113,15 +111,12 @@ class CalibrationSession {
 
  private:
   struct State;
-  using Command = std::function<void(State&)>;
-  void post(Command command);
+  using Mailbox = WorkerMailbox<State, CalibrationSnapshot>;
+  void post(Mailbox::Command command) { mailbox_.post(std::move(command)); }
   void run(std::stop_token stop);
 
   std::function<void()> onSnapshot_;
-  mutable std::mutex mutex_;
-  std::condition_variable_any wake_;
-  std::deque<Command> queue_;
-  std::shared_ptr<const CalibrationSnapshot> snapshot_;
+  Mailbox mailbox_{nullptr};
   std::unique_ptr<State> state_;  // the worker's own
   std::jthread worker_;           // last member: joined first
 };

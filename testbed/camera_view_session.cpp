@@ -268,55 +268,34 @@ struct CameraViewSession::State {
 
 CameraViewSession::CameraViewSession(std::function<void()> onSnapshot)
     : onSnapshot_(std::move(onSnapshot)), state_(std::make_unique<State>()) {
-  snapshot_ = std::make_shared<const CameraViewSnapshot>(state_->snapshot());
+  mailbox_.publish(std::make_shared<const CameraViewSnapshot>(state_->snapshot()));
   worker_ = std::jthread([this](std::stop_token stop) { run(stop); });
 }
 
 CameraViewSession::~CameraViewSession() {
   worker_.request_stop();
-  wake_.notify_all();
+  mailbox_.wake();
   if (worker_.joinable())
     worker_.join();
 }
 
 std::shared_ptr<const CameraViewSnapshot> CameraViewSession::snapshot() const {
-  std::lock_guard lock(mutex_);
-  return snapshot_;
-}
-
-void CameraViewSession::post(Command command) {
-  {
-    std::lock_guard lock(mutex_);
-    queue_.push_back(std::move(command));
-  }
-  wake_.notify_all();
+  return mailbox_.latest();
 }
 
 void CameraViewSession::run(std::stop_token stop) {
   State& s = *state_;
   while (!stop.stop_requested()) {
-    Command command;
-    bool frameDue = false;
-    {
-      std::unique_lock lock(mutex_);
-      const bool live = s.playing && s.source == CameraViewSource::Live;
-      if (!live) {
-        if (s.playing)
-          wake_.wait_until(lock, stop, s.nextFrame, [&] { return !queue_.empty(); });
-        else
-          wake_.wait(lock, stop, [&] { return !queue_.empty(); });
-      }
-      if (stop.stop_requested())
-        break;
-      if (!queue_.empty()) {
-        command = std::move(queue_.front());
-        queue_.pop_front();
-      } else {
-        frameDue = s.playing && (live || Clock::now() >= s.nextFrame);
-      }
-    }
+    // A live camera grabs between commands; a played folder or the renderer waits for a
+    // command until its next frame is due; otherwise wait for a command.
+    const bool live = s.playing && s.source == CameraViewSource::Live;
+    const std::optional<Mailbox::Command> command =
+        mailbox_.take(stop, /*wait=*/!live, s.playing ? std::optional(s.nextFrame) : std::nullopt);
+    if (stop.stop_requested())
+      break;
+    const bool frameDue = !command && s.playing && (live || Clock::now() >= s.nextFrame);
     if (command) {
-      command(s);
+      (*command)(s);
     } else if (frameDue) {
       s.nextFrame = std::max(s.nextFrame + std::chrono::duration_cast<Clock::duration>(
                                                std::chrono::duration<double>(s.interval)),
@@ -326,11 +305,7 @@ void CameraViewSession::run(std::stop_token stop) {
       continue;
     }
     ++s.serial;
-    auto published = std::make_shared<const CameraViewSnapshot>(s.snapshot());
-    {
-      std::lock_guard lock(mutex_);
-      snapshot_ = std::move(published);
-    }
+    mailbox_.publish(std::make_shared<const CameraViewSnapshot>(s.snapshot()));
     if (onSnapshot_)
       onSnapshot_();
   }

@@ -1,12 +1,9 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -17,6 +14,7 @@
 #include "testbed/led_pattern.hpp"
 #include "testbed/led_renderer.hpp"
 #include "testbed/led_tracker.hpp"
+#include "testbed/worker_mailbox.hpp"
 
 /// The camera view's worker: LED pose estimation of the frames of one source, on its own
 /// thread, published as read-only snapshots (what the camera view dock shows).
@@ -105,15 +103,12 @@ class CameraViewSession {
 
  private:
   struct State;
-  using Command = std::function<void(State&)>;
-  void post(Command command);
+  using Mailbox = WorkerMailbox<State, CameraViewSnapshot>;
+  void post(Mailbox::Command command) { mailbox_.post(std::move(command)); }
   void run(std::stop_token stop);
 
   std::function<void()> onSnapshot_;
-  mutable std::mutex mutex_;
-  std::condition_variable_any wake_;
-  std::deque<Command> queue_;
-  std::shared_ptr<const CameraViewSnapshot> snapshot_;
+  Mailbox mailbox_{nullptr};
   std::unique_ptr<State> state_;  // the worker's own
   std::jthread worker_;           // last member: joined first
 };
