@@ -244,8 +244,7 @@ std::vector<std::string> timeTags(const std::vector<double>& t, const std::vecto
     if (!s.x.allFinite() || !s.v.allFinite() || !s.w.allFinite() || !s.R.allFinite()) {
       throw InvalidInput(sf, "must be finite");
     }
-    if ((s.R.transpose() * s.R - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
-        s.R.determinant() < 0.0) {
+    if (!so3::isRotation(s.R)) {
       throw InvalidInput(sf + ".R", "must be a rotation matrix");
     }
     tags.push_back(formatTimeTag(epoch.days, micros));

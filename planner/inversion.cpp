@@ -24,7 +24,7 @@ void requireRotation(const Matrix3d& R, const std::string& field) {
   if (!R.allFinite()) {
     throw InvalidInput(field, "must be finite");
   }
-  if ((R.transpose() * R - Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0.0) {
+  if (!so3::isRotation(R)) {
     throw InvalidInput(field, "is not a rotation (orthonormal, determinant +1)");
   }
 }

@@ -34,26 +34,4 @@ Metrics computeMetrics(const TrajectoryGenerator& generator, const SampledTrajec
 /// counts add up, peaks are the larger.
 void accumulate(Metrics& total, const Metrics& piece);
 
-/// Result of time rescaling.
-struct RescaleResult {
-  double horizon = 0.0;   ///< the smallest horizon found for which every bound holds
-  bool feasible = false;  ///< false: no horizon in [minHorizon, maxHorizon] satisfies them
-  int evaluations = 0;
-  Metrics metrics;  ///< at `horizon`
-};
-
-/// Time rescaling (§III): the smallest horizon T in [minHorizon, maxHorizon] for which
-/// thrust, torque and rate bounds hold along the trajectory through the given waypoints
-/// (same waypoints, knots at iT/(m+1)). Brackets from `options.horizon` (growing by ×1.5
-/// until feasible, or shrinking while feasible) and then bisects to a relative tolerance
-/// `tolerance`. Assumes feasibility is monotone in T near the boundary, which holds for
-/// the bounds' scaling (thrust ∝ T⁻², rate ∝ T⁻¹) whenever the external forces are small.
-RescaleResult smallestFeasibleHorizon(const Vehicle& vehicle, const Environment& environment,
-                                      const ThrusterLayout& layout,
-                                      const BoundaryConditions& boundary, GeneratorOptions options,
-                                      const Eigen::Ref<const Eigen::Matrix3Xd>& positions,
-                                      const std::vector<Eigen::Matrix3d>& attitudes,
-                                      double minHorizon, double maxHorizon,
-                                      double tolerance = 1e-3);
-
 }  // namespace cubeplan::planner

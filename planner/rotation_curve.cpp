@@ -11,15 +11,11 @@ namespace cubeplan::planner {
 
 namespace {
 
-// Tolerance on ‖RᵀR − I‖ and |det R − 1| for an input rotation.
-constexpr double kRotationTolerance = 1e-6;
-
 void requireRotation(const Eigen::Matrix3d& R, const char* field) {
   if (!R.allFinite()) {
     throw InvalidInput(field, "must be finite");
   }
-  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > kRotationTolerance ||
-      std::abs(R.determinant() - 1.0) > kRotationTolerance) {
+  if (!so3::isRotation(R)) {
     throw InvalidInput(field, "must be a rotation matrix (orthonormal, determinant +1)");
   }
 }

@@ -29,7 +29,7 @@ class RotationCurve {
 
   /// Fits the curve from (R0, w0) through the m waypoint rotations to (Rg, wg) over
   /// the horizon T. Storage is reused: refitting with the same m does not allocate.
-  /// Rotations must be orthonormal with determinant +1 to within 1e-6 (they are
+  /// Rotations must be orthonormal with determinant +1 to within so3::kRotationTolerance (they are
   /// re-orthonormalised); throws InvalidInput naming "R0", "w0", "waypoints", "Rg",
   /// "wg" or "horizon".
   void fit(const Eigen::Matrix3d& R0, const Eigen::Vector3d& w0,

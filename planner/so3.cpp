@@ -155,6 +155,11 @@ double angleBetween(const Matrix3d& R1, const Matrix3d& R2) {
   return log(R1.transpose() * R2).norm();
 }
 
+bool isRotation(const Matrix3d& R) {
+  return R.allFinite() && (R.transpose() * R - Matrix3d::Identity()).norm() <= kRotationTolerance &&
+         R.determinant() > 0.0;
+}
+
 Matrix3d orthonormalize(const Matrix3d& R) {
   Quaterniond q(R);
   q.normalize();

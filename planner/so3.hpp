@@ -52,4 +52,13 @@ double angleBetween(const Matrix3d& R1, const Matrix3d& R2);
 /// Re-orthonormalises a matrix that has drifted slightly from SO(3).
 Matrix3d orthonormalize(const Matrix3d& R);
 
+/// The one tolerance on "is this a rotation" for inputs: ‖RᵀR − I‖_F ≤ 1e-6 (which bounds
+/// |det R − 1| by about the same). Rotations read from files with 7 significant digits or
+/// composed in double precision pass; anything that would distort the body by more than
+/// a micrometre per metre does not. Accepted inputs are re-orthonormalised where kept.
+inline constexpr double kRotationTolerance = 1e-6;
+
+/// True when R is finite, ‖RᵀR − I‖_F ≤ kRotationTolerance and det R > 0.
+bool isRotation(const Matrix3d& R);
+
 }  // namespace cubeplan::planner::so3

@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "planner/errors.hpp"
+#include "planner/so3.hpp"
 
 namespace cubeplan::scene {
 
@@ -429,8 +430,7 @@ void requireRotation(const Matrix3d& R, const std::string& field) {
   if (!R.allFinite()) {
     throw InvalidInput(field, "must be finite");
   }
-  const double orth = (R.transpose() * R - Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  if (orth > 1e-6 || R.determinant() < 0.0) {
+  if (!planner::so3::isRotation(R)) {
     throw InvalidInput(field, "is not a rotation matrix (RᵀR ≠ I or det < 0)");
   }
 }
@@ -735,203 +735,6 @@ std::vector<std::string> CollisionWorld::obstacleNames() const {
     names.push_back(o.name);
   }
   return names;
-}
-
-// ---------------------------------------------------------------------------------------
-// checkSweep
-
-namespace {
-
-struct Probe {
-  PoseSample s;
-  bool tested = false;      // boolean test with growth `grown` done
-  bool grownClear = false;  // ... and it found no contact: clearance > margin + grown
-  double grown = 0.0;
-  bool exactKnown = false;
-  double exact = 0.0;  // clearance − margin from clearance()
-};
-
-class Sweeper {
- public:
-  Sweeper(const planner::CollisionQuery& q, double margin, const SweepOptions& o)
-      : q_(q), margin_(margin), opt_(o), radius_(q.boundingRadius()) {}
-
-  double pointSpeed(const PoseSample& s) const { return s.v.norm() + s.w.norm() * radius_; }
-
-  double speedBound(const PoseSample& a, const PoseSample& b) const {
-    if (!std::isnan(opt_.maxPointSpeed)) {
-      return opt_.maxPointSpeed;
-    }
-    return opt_.speedSafetyFactor * std::max(pointSpeed(a), pointSpeed(b));
-  }
-
-  void test(Probe& p, double growth) {
-    if (!p.tested) {
-      p.tested = true;
-      p.grown = growth;
-      p.grownClear = !q_.intersects(p.s.R, p.s.x, margin_ + growth);
-      ++queries;
-    }
-  }
-
-  double exact(Probe& p) {
-    if (!p.exactKnown) {
-      p.exactKnown = true;
-      p.exact = q_.clearance(p.s.R, p.s.x) - margin_;
-      ++queries;
-    }
-    return p.exact;
-  }
-
-  // Certified extra distance: clearance − margin ≥ D. Prefers the known boolean result.
-  double known(Probe& p) {
-    const double fromTest = p.grownClear ? p.grown : -kInf;
-    if (p.exactKnown) {
-      return std::max(fromTest, p.exact);
-    }
-    return p.grownClear ? fromTest : exact(p);
-  }
-
-  struct Outcome {
-    bool clear = true;
-    double time = std::numeric_limits<double>::quiet_NaN();
-    bool confirmed = false;
-  };
-
-  Outcome interval(Probe& a, Probe& b, int depth) {
-    const double dt = b.s.t - a.s.t;
-    const double V = speedBound(a.s, b.s);
-    double da = known(a);
-    if (da <= 0.0) {
-      return {false, a.s.t, true};
-    }
-    double db = known(b);
-    auto covered = [&] { return db > 0.0 && da + db >= V * dt; };
-    if (covered()) {
-      return {};
-    }
-    // Tighten with exact clearances before refining.
-    if (!a.exactKnown) {
-      da = std::max(da, exact(a));
-    }
-    if (!b.exactKnown && db > 0.0) {
-      db = std::max(db, exact(b));
-    }
-    if (covered()) {
-      return {};
-    }
-    const double gapStart = a.s.t + std::min(dt, da / V);
-    if (!opt_.trajectory || depth >= opt_.maxRefineDepth ||
-        evaluations >= opt_.maxTrajectoryEvaluations) {
-      return {false, gapStart, db <= 0.0};
-    }
-    ++evaluations;
-    const double tm = a.s.t + 0.5 * dt;
-    Probe m;
-    m.s = opt_.trajectory(tm);
-    m.s.t = tm;
-    if (!m.s.R.allFinite() || !m.s.x.allFinite() || !m.s.v.allFinite() || !m.s.w.allFinite()) {
-      throw InvalidInput("options.trajectory",
-                         "returned a non-finite pose at t = " + std::to_string(tm));
-    }
-    const double growth = 0.25 * dt * std::max(speedBound(a.s, m.s), speedBound(m.s, b.s));
-    test(m, growth);
-    Outcome left = interval(a, m, depth + 1);
-    if (!left.clear) {
-      return left;
-    }
-    return interval(m, b, depth + 1);
-  }
-
-  int queries = 0;
-  int evaluations = 0;
-
- private:
-  const planner::CollisionQuery& q_;
-  double margin_;
-  const SweepOptions& opt_;
-  double radius_;
-};
-
-}  // namespace
-
-SweepResult checkSweep(const planner::CollisionQuery& q, const std::vector<PoseSample>& samples,
-                       double margin) {
-  return checkSweep(q, samples, margin, SweepOptions{});
-}
-
-SweepResult checkSweep(const planner::CollisionQuery& q, const std::vector<PoseSample>& samples,
-                       double margin, const SweepOptions& options) {
-  planner::requireNonNegative(margin, "margin");
-  planner::requireFinite(options.speedSafetyFactor, "options.speedSafetyFactor");
-  if (options.speedSafetyFactor < 1.0) {
-    throw InvalidInput("options.speedSafetyFactor", "must be ≥ 1");
-  }
-  if (!std::isnan(options.maxPointSpeed)) {
-    planner::requireNonNegative(options.maxPointSpeed, "options.maxPointSpeed");
-  }
-  Sweeper sw(q, margin, options);
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    const PoseSample& s = samples[i];
-    const std::string f = "samples[" + std::to_string(i) + "]";
-    planner::requireFinite(s.t, f + ".t");
-    if (!s.R.allFinite() || !s.x.allFinite() || !s.v.allFinite() || !s.w.allFinite()) {
-      throw InvalidInput(f, "pose or velocity not finite");
-    }
-    if (i > 0 && !(s.t > samples[i - 1].t)) {
-      throw InvalidInput(f + ".t", "times must be strictly increasing");
-    }
-    if (!std::isnan(options.maxPointSpeed) &&
-        sw.pointSpeed(s) > options.maxPointSpeed * (1.0 + 1e-12)) {
-      throw InvalidInput("options.maxPointSpeed", "is below the point speed of " + f + " (" +
-                                                      std::to_string(sw.pointSpeed(s)) + " m/s)");
-    }
-  }
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  if (samples.empty()) {
-    return {true, nan, 0, false};
-  }
-
-  std::vector<Probe> probes(samples.size());
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    probes[i].s = samples[i];
-  }
-  // s_k = V_k·Δ_k/2 per interval; sample j is tested with growth max(s_{j−1}, s_j).
-  const std::size_t n = samples.size();
-  std::vector<double> half(n > 1 ? n - 1 : 0);
-  for (std::size_t k = 0; k + 1 < n; ++k) {
-    half[k] = 0.5 * sw.speedBound(samples[k], samples[k + 1]) * (samples[k + 1].t - samples[k].t);
-  }
-  auto growth = [&](std::size_t j) {
-    double g = 0.0;
-    if (j > 0) {
-      g = std::max(g, half[j - 1]);
-    }
-    if (j + 1 < n) {
-      g = std::max(g, half[j]);
-    }
-    return g;
-  };
-
-  if (n == 1) {
-    sw.test(probes[0], 0.0);
-    if (probes[0].grownClear || sw.exact(probes[0]) > 0.0) {
-      return {true, nan, sw.queries, false};
-    }
-    return {false, samples[0].t, sw.queries, true};
-  }
-  sw.test(probes[0], growth(0));
-  for (std::size_t k = 0; k + 1 < n; ++k) {
-    sw.test(probes[k + 1], growth(k + 1));
-    if (probes[k].grownClear && probes[k + 1].grownClear) {
-      continue;  // the common case: one boolean query per sample
-    }
-    const Sweeper::Outcome r = sw.interval(probes[k], probes[k + 1], 0);
-    if (!r.clear) {
-      return {false, r.time, sw.queries, r.confirmed};
-    }
-  }
-  return {true, nan, sw.queries, false};
 }
 
 }  // namespace cubeplan::scene

@@ -1,7 +1,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <functional>
 #include <limits>
 #include <memory>
 #include <string>
@@ -99,73 +98,5 @@ class CollisionWorld final : public planner::CollisionQuery {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-/// One sample of a trajectory: time t (s), attitude R (body→world), position x (m),
-/// velocity v = ẋ (m/s, world frame) and body angular velocity w (rad/s).
-struct PoseSample {
-  double t;
-  Eigen::Matrix3d R;
-  Eigen::Vector3d x;
-  Eigen::Vector3d v;
-  Eigen::Vector3d w;
-};
-
-struct SweepResult {
-  bool clear;
-  /// NaN when clear. Otherwise the earliest time up to which clearance > margin could
-  /// be certified: the true first contact is not earlier than this (conservative).
-  double firstContactTime;
-  int queries;  ///< collision queries made (intersects + clearance calls)
-  /// When not clear: true if a pose with clearance ≤ margin was actually found (at a
-  /// sample or a refined time); false if contact could only not be ruled out.
-  bool contactConfirmed = false;
-};
-
-struct SweepOptions {
-  /// Rigorous bound on the speed of every vehicle point over the whole trajectory, m/s
-  /// (e.g. max ‖v‖ + max ‖ω‖·boundingRadius()). NaN: use the sample-based bound below.
-  double maxPointSpeed = std::numeric_limits<double>::quiet_NaN();
-  /// Without maxPointSpeed, the point-speed bound on [t_k, t_{k+1}] is
-  /// speedSafetyFactor · max over both samples of (‖v‖ + ‖w‖·boundingRadius()). ≥ 1.
-  double speedSafetyFactor = 1.25;
-  /// The true trajectory at any time in [t_0, t_{n-1}]; when set, intervals that the
-  /// samples cannot certify are bisected with poses from it before contact is declared.
-  /// When empty, such an interval is reported as a (non-confirmed) contact.
-  std::function<PoseSample(double)> trajectory;
-  /// Maximum bisection depth per sample interval (time resolution Δt / 2^depth).
-  int maxRefineDepth = 16;
-  /// Maximum number of trajectory evaluations per call. A path that slides along an
-  /// obstacle with clearance ≈ margin cannot be certified by any finite sampling; the
-  /// budget bounds the work and such a path is reported as a non-confirmed contact.
-  int maxTrajectoryEvaluations = 2000;
-};
-
-/// Checks a trajectory given by time-ordered samples for clearance > `margin` at ALL
-/// times in [t_0, t_{n-1}], not only at the samples.
-///
-/// Assumption: on [t_k, t_{k+1}] every vehicle point moves with speed ≤ V_k, where
-/// V_k = options.maxPointSpeed when given (rigorous), else speedSafetyFactor ·
-/// max_{j=k,k+1} (‖v_j‖ + ‖w_j‖·q.boundingRadius()) — valid when the samples are dense
-/// enough that point speeds vary by less than (speedSafetyFactor − 1) of their value
-/// inside an interval. (‖v‖ + ‖ω‖·r bounds the point speed ‖v + R(ω × p)‖, ‖p‖ ≤ r.)
-///
-/// Guarantee: for t in [t_k, t_{k+1}] every vehicle point is within
-/// s_k = V_k·(t_{k+1} − t_k)/2 of its position at the nearer sample. Each sample j gets
-/// ONE boolean query intersects(R_j, x_j, margin + max(s_{j−1}, s_j)); when it is false
-/// for both ends of an interval, clearance > margin on the whole interval (a body whose
-/// points each move ≤ s cannot get closer than clearance − s). That is the common case:
-/// exactly one query per sample. Where a sample fails, its exact clearance c_j is
-/// computed, certifying |t − t_j| ≤ (c_j − margin)/V_k; an interval not covered by the
-/// certified windows of its ends is bisected using options.trajectory (same rule,
-/// recursively) and otherwise reported as contact at the start of the uncovered gap.
-/// result.clear == true therefore proves clearance > margin at every time under the
-/// assumption above.
-///
-/// Throws planner::InvalidInput for non-finite data, times not strictly increasing,
-/// margin < 0, speedSafetyFactor < 1, or a maxPointSpeed below a sample's point speed.
-SweepResult checkSweep(const planner::CollisionQuery& q, const std::vector<PoseSample>& samples,
-                       double margin, const SweepOptions& options);
-SweepResult checkSweep(const planner::CollisionQuery& q, const std::vector<PoseSample>& samples,
-                       double margin);
 
 }  // namespace cubeplan::scene

@@ -170,33 +170,6 @@ TEST(InversionAnalytic, StraightRestToRestDeltaV) {
   }
 }
 
-TEST(InversionRescale, FindsTheSmallestHorizonThatMeetsTheBounds) {
-  cp::BoundaryConditions bc;
-  bc.goalPosition = Vector3d(1.0, 0.3, -0.2);
-  cp::GeneratorOptions opt;
-  opt.waypoints = 2;
-  opt.horizon = 300.0;
-  const cp::ThrusterLayout layout = cp::ThrusterLayout::t10();
-  const cp::TrajectoryGenerator gen0(cp::Vehicle{}, cp::Environment::hcw(), layout, bc, opt);
-  Eigen::Matrix3Xd wp;
-  std::vector<Matrix3d> att;
-  gen0.straightLineWaypoints(wp, att);
-  wp.col(0) += Vector3d(0, 0.3, 0);
-  const cp::RescaleResult r = cp::smallestFeasibleHorizon(
-      cp::Vehicle{}, cp::Environment::hcw(), layout, bc, opt, wp, att, 1.0, 1000.0, 1e-4);
-  ASSERT_TRUE(r.feasible);
-  EXPECT_TRUE(r.metrics.withinBounds());
-  EXPECT_LT(r.horizon, 300.0);
-  // 0.2 % shorter violates a bound: the horizon is the smallest feasible one.
-  cp::GeneratorOptions shorter = opt;
-  shorter.horizon = r.horizon * 0.998;
-  const cp::TrajectoryGenerator gen(cp::Vehicle{}, cp::Environment::hcw(), layout, bc, shorter);
-  cp::Motion motion;
-  cp::SampledTrajectory traj;
-  gen.generate(wp, att, motion, traj);
-  EXPECT_FALSE(cp::computeMetrics(gen, traj).withinBounds());
-}
-
 namespace {
 template <typename F>
 void expectField(F&& f, const std::string& field) {

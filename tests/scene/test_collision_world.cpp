@@ -11,15 +11,16 @@
 #include <vector>
 
 #include "planner/errors.hpp"
+#include "planner/inversion.hpp"
+#include "planner/planning.hpp"
 #include "scene/collision_world.hpp"
 #include "scene/mesh.hpp"
 
+using cubeplan::planner::countCollisions;
 using cubeplan::planner::InvalidInput;
-using cubeplan::scene::checkSweep;
+using cubeplan::planner::SampledTrajectory;
+using cubeplan::planner::TrajectoryPoint;
 using cubeplan::scene::CollisionWorld;
-using cubeplan::scene::PoseSample;
-using cubeplan::scene::SweepOptions;
-using cubeplan::scene::SweepResult;
 using cubeplan::scene::TriangleMesh;
 using Eigen::AngleAxisd;
 using Eigen::Matrix3d;
@@ -75,20 +76,50 @@ std::vector<Vector3d> surfaceSamples(const TriangleMesh& m, int n, double& spaci
   return pts;
 }
 
-PoseSample sample(double t, const Vector3d& x, const Vector3d& v, const Matrix3d& R = I3,
-                  const Vector3d& w = Vector3d::Zero()) {
-  return PoseSample{t, R, x, v, w};
+TrajectoryPoint sample(double t, const Vector3d& x, const Vector3d& v, const Matrix3d& R = I3,
+                       const Vector3d& w = Vector3d::Zero()) {
+  TrajectoryPoint p;
+  p.t = t;
+  p.state.x = x;
+  p.state.v = v;
+  p.state.R = R;
+  p.state.w = w;
+  return p;
 }
 
-// Straight constant-velocity motion x(t) = x0 + v t, fixed attitude.
-std::vector<PoseSample> straightLine(const Vector3d& x0, const Vector3d& v, double t1, int n) {
-  std::vector<PoseSample> s;
+SampledTrajectory trajectory(std::vector<TrajectoryPoint> points) {
+  SampledTrajectory s;
+  s.points = std::move(points);
+  return s;
+}
+
+// Straight constant-velocity motion x(t) = x0 + v t, fixed attitude, n samples on [0, t1].
+SampledTrajectory straightLine(const Vector3d& x0, const Vector3d& v, double t1, int n) {
+  std::vector<TrajectoryPoint> s;
   for (int i = 0; i < n; ++i) {
     const double t = t1 * i / (n - 1);
     s.push_back(sample(t, x0 + v * t, v));
   }
-  return s;
+  return trajectory(std::move(s));
 }
+
+// Counts the boolean queries the swept check makes (it forwards everything to `world`).
+class CountingQuery final : public cubeplan::planner::CollisionQuery {
+ public:
+  explicit CountingQuery(const cubeplan::planner::CollisionQuery& world) : world_(world) {}
+  bool intersects(const Matrix3d& R, const Vector3d& x, double margin) const override {
+    ++queries;
+    return world_.intersects(R, x, margin);
+  }
+  double clearance(const Matrix3d& R, const Vector3d& x) const override {
+    return world_.clearance(R, x);
+  }
+  double boundingRadius() const override { return world_.boundingRadius(); }
+  mutable long queries = 0;
+
+ private:
+  const cubeplan::planner::CollisionQuery& world_;
+};
 
 }  // namespace
 
@@ -410,52 +441,33 @@ TEST(CollisionWorld, ConcurrentQueriesMatchSerial) {
   EXPECT_EQ(mismatches.load(), 0);
 }
 
-// ---- checkSweep -----------------------------------------------------------------------
+// ---- the planner's swept check (planner::countCollisions) against real geometry ------
+// Its guarantee (planner/planning.hpp): with accelerations bounded by a_max and ω̇_max, a
+// trajectory it reports free of hits keeps more than `clearance` from every obstacle at
+// every time, not only at the samples. These motions have constant velocity and rate, so
+// bounds of zero are exact.
 
-TEST(CheckSweep, FastPassThroughThinPlateIsDetected) {
+TEST(SweptCollision, FastPassThroughThinPlateIsDetected) {
   CollisionWorld w(Vector3d::Constant(0.1));
   w.addBox("plate", Vector3d(0.01, 2.0, 2.0), Vector3d::Zero());
-  const Vector3d v(10.0, 0.0, 0.0);
-  const auto samples = straightLine(Vector3d(-5, 0, 0), v, 1.0, 2);  // x = −5 and +5
-  ASSERT_GT(w.clearance(I3, samples[0].x), 4.0);
-  ASSERT_GT(w.clearance(I3, samples[1].x), 4.0);
-  const double trueContact = (5.0 - 0.005 - 0.05) / 10.0;  // 0.4945 s
-
-  const SweepResult r = checkSweep(w, samples, 0.0);
-  EXPECT_FALSE(r.clear);
-  EXPECT_FALSE(r.contactConfirmed);  // only the two samples are known
-  EXPECT_LE(r.firstContactTime, trueContact);
-
-  SweepOptions opt;
-  opt.trajectory = [&](double t) { return sample(t, Vector3d(-5, 0, 0) + v * t, v); };
-  const SweepResult rr = checkSweep(w, samples, 0.0, opt);
-  EXPECT_FALSE(rr.clear);
-  EXPECT_TRUE(rr.contactConfirmed);
-  EXPECT_LE(rr.firstContactTime, trueContact);
-  EXPECT_GT(rr.firstContactTime, trueContact - 1e-3);
-
-  // With a margin the contact comes earlier, by margin / speed.
-  const SweepResult rm = checkSweep(w, samples, 0.2, opt);
-  EXPECT_FALSE(rm.clear);
-  EXPECT_LE(rm.firstContactTime, trueContact - 0.02);
-  EXPECT_GT(rm.firstContactTime, trueContact - 0.02 - 1e-3);
+  const auto traj = straightLine(Vector3d(-5, 0, 0), Vector3d(10, 0, 0), 1.0, 2);  // x = ±5
+  ASSERT_GT(w.clearance(I3, traj.points[0].state.x), 4.0);
+  ASSERT_GT(w.clearance(I3, traj.points[1].state.x), 4.0);
+  EXPECT_GT(countCollisions(w, traj, 0.0, 0.0, 0.0), 0);
 }
 
-TEST(CheckSweep, PlateBetweenEveryPairOfSamples) {
+TEST(SweptCollision, PlateBetweenEveryPairOfSamples) {
   // Many samples, each well clear, the plate sitting halfway between two of them.
   CollisionWorld w(Vector3d::Constant(0.1));
   w.addBox("plate", Vector3d(0.01, 2.0, 2.0), Vector3d(0.5, 0, 0));
-  const auto samples = straightLine(Vector3d(-5, 0, 0), Vector3d(10, 0, 0), 1.0, 11);
-  for (const auto& s : samples) {
-    ASSERT_GT(w.clearance(I3, s.x), 0.4);
+  const auto traj = straightLine(Vector3d(-5, 0, 0), Vector3d(10, 0, 0), 1.0, 11);
+  for (const auto& p : traj.points) {
+    ASSERT_GT(w.clearance(I3, p.state.x), 0.4);
   }
-  const SweepResult r = checkSweep(w, samples, 0.0);
-  EXPECT_FALSE(r.clear);
-  EXPECT_LT(r.firstContactTime, 0.5 + (0.5 - 0.055) / 10.0);
-  EXPECT_GT(r.firstContactTime, 0.5);
+  EXPECT_GT(countCollisions(w, traj, 0.0, 0.0, 0.0), 0);
 }
 
-TEST(CheckSweep, SpinningVehicleSweepsItsLongArm) {
+TEST(SweptCollision, SpinningVehicleSweepsItsLongArm) {
   // A 1 m boom spinning half a turn about z hits a ball beside it, although the boom is
   // along x (clear) at both samples.
   CollisionWorld w(Vector3d(1.0, 0.05, 0.05));
@@ -465,59 +477,43 @@ TEST(CheckSweep, SpinningVehicleSweepsItsLongArm) {
     return sample(t, Vector3d::Zero(), Vector3d::Zero(), rot(omega * t, Vector3d::UnitZ()),
                   Vector3d(0, 0, omega));
   };
-  const std::vector<PoseSample> samples = {pose(0.0), pose(1.0)};
-  ASSERT_GT(w.clearance(samples[0].R, samples[0].x), 0.2);
-  ASSERT_GT(w.clearance(samples[1].R, samples[1].x), 0.2);
-  SweepOptions opt;
-  opt.trajectory = pose;
-  const SweepResult r = checkSweep(w, samples, 0.0, opt);
-  EXPECT_FALSE(r.clear);
-  EXPECT_TRUE(r.contactConfirmed);
-  EXPECT_GT(r.firstContactTime, 0.2);
-  EXPECT_LT(r.firstContactTime, 0.5);
+  const auto traj = trajectory({pose(0.0), pose(1.0)});
+  ASSERT_GT(w.clearance(traj.points[0].state.R, traj.points[0].state.x), 0.2);
+  ASSERT_GT(w.clearance(traj.points[1].state.R, traj.points[1].state.x), 0.2);
+  EXPECT_GT(countCollisions(w, traj, 0.0, 0.0, 0.0), 0);
 }
 
-TEST(CheckSweep, ClearPathUsesOneQueryPerSample) {
+TEST(SweptCollision, ClearPathNeedsAboutOneQueryPerSample) {
   CollisionWorld w(Vector3d::Constant(0.1));
   w.addBox("plate", Vector3d(0.01, 1.0, 1.0), Vector3d::Zero());
   w.addMesh("rock", loadMesh("fels.3ds", 0.3), Vector3d(0, -3, 0));
   // Passes the plate at 0.45 m; 1001 samples over 10 m at 10 m/s.
-  const auto samples = straightLine(Vector3d(-5, 1.0, 0), Vector3d(10, 0, 0), 1.0, 1001);
-  const SweepResult r = checkSweep(w, samples, 0.1);
-  EXPECT_TRUE(r.clear);
-  EXPECT_TRUE(std::isnan(r.firstContactTime));
-  EXPECT_EQ(r.queries, 1001);
-
-  // Sparse samples near the plate need a few exact clearances, still no contact.
-  const auto sparse = straightLine(Vector3d(-5, 1.0, 0), Vector3d(10, 0, 0), 1.0, 101);
-  const SweepResult rs = checkSweep(w, sparse, 0.1);
-  EXPECT_TRUE(rs.clear);
-  EXPECT_GE(rs.queries, 101);
-  EXPECT_LE(rs.queries, 101 + 20);
+  const CountingQuery q(w);
+  EXPECT_EQ(countCollisions(q, straightLine(Vector3d(-5, 1.0, 0), Vector3d(10, 0, 0), 1.0, 1001),
+                            0.1, 0.0, 0.0),
+            0);
+  // Coarse to fine: blocks of samples are tested as one grown pose first.
+  EXPECT_LE(q.queries, 1001);
 }
 
-TEST(CheckSweep, ContactAtASampleIsConfirmedAtItsTime) {
+TEST(SweptCollision, ContactAtASampleAndStartInside) {
   CollisionWorld w(Vector3d::Constant(0.1));
   w.addSphere("ball", 0.5, Vector3d::Zero());
-  auto samples = straightLine(Vector3d(-3, 0, 0), Vector3d(1, 0, 0), 3.0, 31);  // ends in the ball
-  SweepOptions opt;
-  opt.trajectory = [](double t) { return sample(t, Vector3d(-3 + t, 0, 0), Vector3d(1, 0, 0)); };
-  const SweepResult r = checkSweep(w, samples, 0.0, opt);
-  EXPECT_FALSE(r.clear);
-  EXPECT_TRUE(r.contactConfirmed);
-  EXPECT_NEAR(r.firstContactTime, 3.0 - 0.5 - 0.05, 1e-3);
-  // Starting inside: contact at t0.
-  const std::vector<PoseSample> inside = {sample(0.0, Vector3d::Zero(), Vector3d::Zero())};
-  const SweepResult ri = checkSweep(w, inside, 0.0);
-  EXPECT_FALSE(ri.clear);
-  EXPECT_TRUE(ri.contactConfirmed);
-  EXPECT_EQ(ri.firstContactTime, 0.0);
-  EXPECT_TRUE(checkSweep(w, {}, 0.0).clear);
+  // Ends inside the ball: the last samples (from x = −0.55 on) are hits.
+  const int hits = countCollisions(w, straightLine(Vector3d(-3, 0, 0), Vector3d(1, 0, 0), 3.0, 31),
+                                   0.0, 0.0, 0.0);
+  EXPECT_GE(hits, 6);
+  EXPECT_LE(hits, 8);
+  EXPECT_EQ(countCollisions(w, trajectory({sample(0.0, Vector3d::Zero(), Vector3d::Zero())}), 0.0,
+                            0.0, 0.0),
+            1);
+  EXPECT_EQ(countCollisions(w, SampledTrajectory{}, 0.0, 0.0, 0.0), 0);
 }
 
-TEST(CheckSweep, SoundOnRandomTrajectories) {
-  // Whatever the sampling, a sweep reported clear has clearance > margin at every time
-  // (checked densely on the true trajectory), and a dense contact is never missed.
+TEST(SweptCollision, SoundOnRandomTrajectories) {
+  // Whatever the sampling, a trajectory reported free of hits has clearance > margin at
+  // every time (checked densely on the true trajectory), and a dense contact is never
+  // missed.
   CollisionWorld w(kVehicle);
   w.addBox("box", Vector3d(0.4, 0.4, 0.05), Vector3d(0, 0, 0), rot(0.5, Vector3d(1, 0, 1)));
   w.addSphere("ball", 0.2, Vector3d(0.8, 0.3, 0));
@@ -532,82 +528,44 @@ TEST(CheckSweep, SoundOnRandomTrajectories) {
     const Vector3d axis(u(rng), u(rng), u(rng));
     const double spin = u(rng);
     const Matrix3d R0 = randomRotation(rng);
-    auto truth = [&](double t) {  // t ∈ [0, 1]
+    auto truth = [&](double t) {  // t ∈ [0, 1]; body rate spin·axis (constant in body axes)
       return sample(t, a + (b - a) * t, b - a, R0 * rot(spin * t, axis), spin * axis.normalized());
     };
     const int n = 3 + trial % 7;
-    std::vector<PoseSample> samples;
+    std::vector<TrajectoryPoint> points;
     for (int i = 0; i < n; ++i) {
-      samples.push_back(truth(static_cast<double>(i) / (n - 1)));
+      points.push_back(truth(static_cast<double>(i) / (n - 1)));
     }
     const double margin = 0.02;
-    SweepOptions opt;
-    opt.speedSafetyFactor = 1.0;  // speeds are constant along these trajectories
-    opt.trajectory = truth;
-    const SweepResult r = checkSweep(w, samples, margin, opt);
+    const int hits = countCollisions(w, trajectory(std::move(points)), margin, 0.0, 0.0);
     double denseMin = std::numeric_limits<double>::infinity();
-    double denseFirst = std::numeric_limits<double>::quiet_NaN();
     for (int k = 0; k <= 2000; ++k) {
-      const PoseSample s = truth(k / 2000.0);
-      const double c = w.clearance(s.R, s.x);
-      if (c <= margin && std::isnan(denseFirst)) {
-        denseFirst = s.t;
-      }
-      denseMin = std::min(denseMin, c);
+      const TrajectoryPoint s = truth(k / 2000.0);
+      denseMin = std::min(denseMin, w.clearance(s.state.R, s.state.x));
     }
-    if (r.clear) {
+    if (hits == 0) {
       EXPECT_GT(denseMin, margin) << trial;
       ++clearCount;
     } else {
       ++contactCount;
-      if (!std::isnan(denseFirst)) {
-        EXPECT_LE(r.firstContactTime, denseFirst + 1e-12) << trial;
-      }
     }
-    if (!std::isnan(denseFirst)) {
-      EXPECT_FALSE(r.clear) << trial;
+    if (denseMin <= margin) {
+      EXPECT_GT(hits, 0) << trial;
     }
   }
   EXPECT_GT(clearCount, 5);
   EXPECT_GT(contactCount, 5);
 }
 
-TEST(CheckSweep, GrazingPathStaysBounded) {
-  // Sliding along a wall at clearance just above the margin cannot be certified with
-  // finite sampling; the evaluation budget keeps the cost bounded.
-  CollisionWorld w(Vector3d::Constant(0.1));
-  w.addBox("wall", Vector3d(10.0, 0.1, 1.0), Vector3d(0, -0.1, 0));
-  const double y = 0.1 + 1e-9;  // wall top at y = −0.05: clearance 0.1 + 1e-9
-  auto truth = [&](double t) { return sample(t, Vector3d(-4 + t, y, 0), Vector3d(1, 0, 0)); };
-  std::vector<PoseSample> samples;
-  for (int i = 0; i <= 8; ++i) {
-    samples.push_back(truth(i));
-  }
-  SweepOptions opt;
-  opt.trajectory = truth;
-  opt.maxTrajectoryEvaluations = 500;
-  const SweepResult r = checkSweep(w, samples, 0.1, opt);
-  EXPECT_FALSE(r.clear);
-  EXPECT_FALSE(r.contactConfirmed);
-  EXPECT_LE(r.queries, 9 + 2 * 500 + 2);
-  // With a margin that leaves room, the same path is clear.
-  EXPECT_TRUE(checkSweep(w, samples, 0.05, opt).clear);
-}
-
-TEST(CheckSweep, SpeedBoundOptionAndValidation) {
+TEST(SweptCollision, AccelerationBoundsGrowTheSweep) {
+  // At rest at x = −0.15 at t = 0 and t = 1 s, 0.095 m from a thin plate. With |ẍ| ≤ a the
+  // vehicle can get at most a (1/2 s)²/2 from where it is at the nearer sample: 0.125 m
+  // for 1 m/s² (it may have touched the plate), 0.0625 m for 0.5 m/s² (it cannot).
   CollisionWorld w(Vector3d::Constant(0.1));
   w.addBox("plate", Vector3d(0.01, 2.0, 2.0), Vector3d::Zero());
-  const auto samples = straightLine(Vector3d(-5, 0, 0), Vector3d(1, 0, 0), 4.0, 5);
-  SweepOptions opt;
-  opt.maxPointSpeed = 0.5;  // below the samples' 1 m/s
-  EXPECT_THROW((void)checkSweep(w, samples, 0.0, opt), InvalidInput);
-  opt.maxPointSpeed = 2.0;
-  EXPECT_TRUE(checkSweep(w, samples, 0.0, opt).clear);  // ends at x = −1
-  auto bad = samples;
-  bad[2].t = bad[1].t;
-  EXPECT_THROW((void)checkSweep(w, bad, 0.0), InvalidInput);
-  EXPECT_THROW((void)checkSweep(w, samples, -0.1), InvalidInput);
-  SweepOptions slow;
-  slow.speedSafetyFactor = 0.9;
-  EXPECT_THROW((void)checkSweep(w, samples, 0.0, slow), InvalidInput);
+  const auto atRest = trajectory({sample(0.0, Vector3d(-0.15, 0, 0), Vector3d::Zero()),
+                                  sample(1.0, Vector3d(-0.15, 0, 0), Vector3d::Zero())});
+  EXPECT_EQ(countCollisions(w, atRest, 0.0, 0.0, 0.0), 0);
+  EXPECT_EQ(countCollisions(w, atRest, 0.0, 0.5, 0.0), 0);
+  EXPECT_GT(countCollisions(w, atRest, 0.0, 1.0, 0.0), 0);
 }

@@ -476,9 +476,7 @@ bool MissionDocument::setStartPosition(const Eigen::Vector3d& position) {
 }
 
 bool MissionDocument::setStartAttitude(const Eigen::Matrix3d& attitude) {
-  if (!attitude.allFinite() ||
-      (attitude.transpose() * attitude - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
-      attitude.determinant() <= 0.0) {
+  if (!planner::so3::isRotation(attitude)) {
     return false;
   }
   const Eigen::Matrix3d R = planner::so3::orthonormalize(attitude);
