@@ -122,15 +122,18 @@ Metrics piecewiseMetrics(const TrajectoryGenerator& gen, const PlanPieces& pp) {
 }
 
 // Screening (docs/engine.md, Planning): screen() evaluates a sample on every
-// kScreenStride-th control sample of each piece (and its last one), without collision
-// checks. Those samples are a subset of the full grid with the same values, so a bound
-// broken there is broken on the full grid: the sample is infeasible, and its screened
-// violation (the fractions and worst excesses over the screened samples) ranks it among
-// the infeasible ones. A sample that passes the screen is provisional, with the screened
-// cost; the optimizer calls evaluate() (the full grid with the swept collision check) for
-// those that can still enter the elite. Feasibility and the cost of every feasible sample
-// are those of the full evaluation.
+// kScreenStride-th control sample of each piece (and its last one), with the exact
+// (ungrown) collision query at each of those poses but not the swept check. Those samples
+// are a subset of the full grid with the same values, so a bound broken there, or a pose
+// within the clearance of an obstacle, is broken on the full grid: the sample is
+// infeasible, and its screened violation (the fractions and worst excesses over the
+// screened samples) ranks it among the infeasible ones. A sample that passes the screen is
+// provisional, with the screened cost; the optimizer calls evaluate() (the full grid with the swept
+// collision check) for those that can still enter the elite. Feasibility and the cost of every
+// feasible sample are those of the full evaluation.
 constexpr int kScreenStride = 8;
+// Every this many screened poses get the exact collision query (every 32nd control sample).
+constexpr std::size_t kScreenCollisionStride = 4;
 
 class WaypointEvaluator final : public SampleEvaluator {
  public:
@@ -143,9 +146,30 @@ class WaypointEvaluator final : public SampleEvaluator {
     gen_.generate(positions_, attitudes_, motion_, traj_, kScreenStride);
     const PlanPieces coarse = pieces(kScreenStride);
     Evaluation e = score(problem_, gen_, coarse, piecewiseMetrics(gen_, coarse), accel_, false);
-    if (e.violation <= 0.0) {
-      e.provisional = true;
+    if (e.violation > 0.0) {
+      return e;
     }
+    // A screened pose closer than the clearance to an obstacle (the exact boolean query,
+    // not grown by any sweep) is a collision of the full plan too: infeasible without the
+    // full evaluation, with the fraction of screened poses in contact as its estimate.
+    if (problem_.collision) {
+      const double clearance = problem_.constraints.clearance;
+      int hits = 0, tested = 0;
+      for (int i = 0; i < coarse.count; ++i) {
+        const auto& points = coarse.pieces[static_cast<std::size_t>(i)]->points;
+        for (std::size_t k = 0; k < points.size(); k += kScreenCollisionStride) {
+          ++tested;
+          hits += problem_.collision->intersects(points[k].state.R, points[k].state.x, clearance)
+                      ? 1
+                      : 0;
+        }
+      }
+      if (hits > 0) {
+        e.violation = hits / static_cast<double>(tested) + 1.0;
+        return e;
+      }
+    }
+    e.provisional = true;
     return e;
   }
 
