@@ -41,6 +41,15 @@ find_package(Threads REQUIRED)
 find_package(fcl 0.7 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+# OMPL (Debian's libompl-dev 1.5) for the planner's geometric seeding (RRT*). Its
+# omplConfig.cmake only sets variables (no imported target), and its OMPL_LIBRARIES also
+# lists Boost .so files that only Boost's own -dev packages ship, and "ode": libompl.so
+# records its own run-time dependencies, so the target below links it alone.
+find_package(ompl 1.5 REQUIRED)
+find_library(CUBEPLAN_OMPL_LIBRARY NAMES ompl PATHS ${OMPL_LIBRARY_DIR} NO_DEFAULT_PATH REQUIRED)
+add_library(cubeplan_ompl INTERFACE IMPORTED)
+target_include_directories(cubeplan_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIR})
+target_link_libraries(cubeplan_ompl INTERFACE ${CUBEPLAN_OMPL_LIBRARY})
 # The testbed room (testbed/): OpenCV for calibration and the LED pose estimation, MRPT's
 # comms and poses for the vehicle link and the table poses, libcrypto for the link's HMAC.
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)

@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   g++ cmake ninja-build pkg-config
-  libeigen3-dev libfcl-dev libassimp-dev nlohmann-json3-dev
+  libeigen3-dev libfcl-dev libassimp-dev nlohmann-json3-dev libompl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   qt6-base-dev libqt6opengl6-dev qt6-charts-dev qt6-svg-dev libgl-dev
   xvfb xauth fonts-dejavu-core

@@ -348,6 +348,10 @@ void CrossEntropyProblem::validate() const {
     throw InvalidInput("problem.initial_covariance",
                        "must be finite, symmetric and positive definite");
   }
+  if (!initialMixture.empty() && initialMixture.dimension() != n) {
+    throw InvalidInput("problem.initial_mixture", "must have dimension n = " + str(int(n)) +
+                                                      ", got " + str(initialMixture.dimension()));
+  }
   if (!makeEvaluator) {
     throw InvalidInput("problem.make_evaluator", "is empty");
   }
@@ -371,7 +375,9 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
 
   CrossEntropyResult result;
   GaussianMixture current =
-      GaussianMixture::gaussian(problem.initialMean, problem.initialCovariance);
+      problem.initialMixture.empty()
+          ? GaussianMixture::gaussian(problem.initialMean, problem.initialCovariance)
+          : problem.initialMixture;
   std::mt19937_64 rng(s.seed);
   EvaluationPool pool(threads, problem.makeEvaluator);
 

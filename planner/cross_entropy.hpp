@@ -114,6 +114,11 @@ std::function<std::unique_ptr<SampleEvaluator>()> evaluatorFromFunction(
 struct CrossEntropyProblem {
   Eigen::VectorXd initialMean;        ///< μ0 ∈ R^n, n ≥ 1
   Eigen::MatrixXd initialCovariance;  ///< Σ0, n × n, symmetric positive definite
+  /// Optional p_0: when not empty, the first iteration samples from this mixture (of
+  /// dimension n) instead of N(μ0, Σ0), and the first refit starts as for a change of K
+  /// (k-means++ for fixed K, components paired by least KL in the smoothing). μ0 and Σ0
+  /// still set the search resolution floor. Used to seed the search with known paths.
+  GaussianMixture initialMixture;
   /// Optional. Applied to every drawn sample, in sample order, on the thread that called
   /// run(), before evaluation; receives the sample (to modify in place) and the mean of
   /// the component it was drawn from (e.g. to normalise quaternion blocks and flip them
@@ -124,8 +129,8 @@ struct CrossEntropyProblem {
   std::function<std::unique_ptr<SampleEvaluator>()> makeEvaluator;
 
   int dimension() const { return static_cast<int>(initialMean.size()); }
-  /// Throws InvalidInput naming "problem.initial_mean", "problem.initial_covariance" or
-  /// "problem.make_evaluator".
+  /// Throws InvalidInput naming "problem.initial_mean", "problem.initial_covariance",
+  /// "problem.initial_mixture" or "problem.make_evaluator".
   void validate() const;
 };
 

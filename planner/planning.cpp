@@ -13,8 +13,10 @@
 #include "planner/attitude_phases.hpp"
 #include "planner/burn_plan.hpp"
 #include "planner/errors.hpp"
+#include "planner/geometric_seed.hpp"
 #include "planner/planar.hpp"
 #include "planner/so3.hpp"
+#include "planner/spline.hpp"
 
 namespace cubeplan::planner {
 
@@ -67,6 +69,8 @@ AccelerationBounds accelerationBounds(const Vehicle& v, const ThrusterLayout& la
 // stride between their seeds (any values are valid seeds; the stride is 2⁶⁴/φ).
 constexpr int kHorizonStages = 3;
 constexpr std::uint64_t kSeedStride = 0x9E3779B97F4A7C15ULL;
+// Seeding: each seeded component's covariance is the broad one scaled by this (σ / 10).
+constexpr double kSeedCovarianceScale = 1e-2;
 
 std::string seconds(double v) {
   char buf[32];
@@ -381,6 +385,145 @@ long searchHorizon(const HorizonGrid& grid, const std::function<Evaluation(doubl
   return bestIndex;
 }
 
+// Seeding (docs/engine.md, Planning): the seed of the p-th geometric path (SplitMix64 of
+// the optimizer's seed and p, so paths differ from each other and from the optimizer's
+// own stream).
+std::uint64_t pathSeed(std::uint64_t seed, int p) {
+  std::uint64_t z = seed + kSeedStride * (static_cast<std::uint64_t>(p) + 1) + 0x5EEDULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+// A geometric path as a curve of its own arc length s ∈ [0, 1] (the metric of
+// geometric_seed.hpp: ‖Δx‖ + r·Δθ, r the bounding radius): positions linear, attitudes
+// by slerp between the path's vertices.
+class PathCurve {
+ public:
+  PathCurve(const GeometricPath& path, double r) : path_(path) {
+    cumulative_.push_back(0.0);
+    for (std::size_t i = 1; i < path.positions.size(); ++i) {
+      const double turn =
+          Eigen::AngleAxisd(path.attitudes[i - 1].transpose() * path.attitudes[i]).angle();
+      cumulative_.push_back(cumulative_.back() +
+                            (path.positions[i] - path.positions[i - 1]).norm() + r * turn);
+    }
+  }
+  void at(double s, Vector3d& x, Matrix3d& R) const {
+    const std::size_t n = path_.positions.size();
+    const double total = cumulative_.back();
+    if (n < 2 || total <= 0.0) {
+      x = path_.positions.front();
+      R = path_.attitudes.front();
+      return;
+    }
+    const double d = std::clamp(s, 0.0, 1.0) * total;
+    std::size_t i = 1;
+    while (i + 1 < n && cumulative_[i] < d) {
+      ++i;
+    }
+    const double len = cumulative_[i] - cumulative_[i - 1];
+    const double u = len > 0.0 ? std::clamp((d - cumulative_[i - 1]) / len, 0.0, 1.0) : 1.0;
+    x = (1.0 - u) * path_.positions[i - 1] + u * path_.positions[i];
+    const Eigen::Quaterniond a(path_.attitudes[i - 1]), b(path_.attitudes[i]);
+    R = a.slerp(u, b).normalized().toRotationMatrix();
+  }
+
+ private:
+  const GeometricPath& path_;
+  std::vector<double> cumulative_;
+};
+
+// Rest-to-rest time law: the fraction of the path covered at τ = t/T (zero velocity and
+// acceleration at both ends).
+double restToRest(double tau) {
+  return tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau);
+}
+
+// Inverse of restToRest on [0, 1] (bisection; it is increasing).
+double restToRestInverse(double s) {
+  double lo = 0.0, hi = 1.0;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (restToRest(mid) < s ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+// The waypoint vector z whose spline follows the path best. The path is timed by the
+// rest-to-rest law over T, warped (piecewise linearly in time) so that its tightest point
+// (least clearance, of 256 points along it) falls on the nearest knot; the waypoints are
+// the least-squares fit of the position spline (a linear function of them) to the timed
+// path at 16 points per segment, the tightest point weighted 100 times, so the spline
+// passes (almost) through the narrow part where the path does. Attitudes: the path's at
+// the knots when it carries them (fully actuated), else `attitudes` (the straight-line
+// defaults: a single-axis vehicle's attitude follows its thrust).
+Eigen::VectorXd waypointsAlong(const GeometricPath& path, const TrajectoryGenerator& gen,
+                               const CollisionQuery& world, bool pathAttitudes, double r,
+                               const std::vector<Matrix3d>& attitudes) {
+  const int m = gen.options().waypoints;
+  const double T = gen.options().horizon;
+  const BoundaryConditions& b = gen.boundary();
+  const PositionSplineModel model(m, T, gen.flat() ? Continuity::C3 : Continuity::C2);
+  const PathCurve curve(path, r);
+  Vector3d x;
+  Matrix3d R;
+  // The tightest point s* and the knot k* it is moved to.
+  double tightest = 0.5, least = std::numeric_limits<double>::infinity();
+  constexpr int kProbes = 256;
+  for (int j = 1; j < kProbes; ++j) {
+    const double sj = static_cast<double>(j) / kProbes;
+    curve.at(sj, x, R);
+    const double c = world.clearance(R, x);
+    if (c < least) {
+      least = c;
+      tightest = sj;
+    }
+  }
+  const double tauStar = restToRestInverse(tightest);
+  const int kStar = std::clamp(static_cast<int>(std::lround(tauStar * (m + 1))), 1, m);
+  const double knot = static_cast<double>(kStar) / (m + 1);
+  auto warp = [&](double tau) {  // knot ↦ τ*, 0 ↦ 0, 1 ↦ 1
+    return tau <= knot ? tau / knot * tauStar
+                       : tauStar + (tau - knot) / (1.0 - knot) * (1.0 - tauStar);
+  };
+  auto pathAt = [&](double tau) { curve.at(restToRest(warp(tau)), x, R); };
+
+  constexpr int kPerSegment = 16;
+  const int J = kPerSegment * (m + 1);
+  Eigen::MatrixXd basis(J - 1, m);
+  Eigen::MatrixXd target(J - 1, 3);
+  const Eigen::Matrix3Xd zero = Eigen::Matrix3Xd::Zero(3, m);
+  PositionCurve c0;
+  model.fit(b.start.x, b.start.v, zero, b.goalPosition, b.goalVelocity, c0);
+  for (int j = 1; j < J; ++j) {
+    pathAt(static_cast<double>(j) / J);
+    target.row(j - 1) = (x - c0.eval(T * j / J)).transpose();
+  }
+  for (int i = 0; i < m; ++i) {
+    Eigen::Matrix3Xd unit = zero;
+    unit(0, i) = 1.0;
+    PositionCurve ci;
+    model.fit(b.start.x, b.start.v, unit, b.goalPosition, b.goalVelocity, ci);
+    for (int j = 1; j < J; ++j) {
+      basis(j - 1, i) = ci.eval(T * j / J).x() - c0.eval(T * j / J).x();
+    }
+  }
+  const int tightRow = kPerSegment * kStar - 1;
+  basis.row(tightRow) *= 100.0;
+  target.row(tightRow) *= 100.0;
+  const Eigen::MatrixXd w = basis.colPivHouseholderQr().solve(target);  // m × 3
+  const Eigen::Matrix3Xd positions = w.transpose();
+  std::vector<Matrix3d> rs = attitudes;
+  if (pathAttitudes) {
+    for (int i = 0; i < m; ++i) {
+      pathAt(static_cast<double>(i + 1) / (m + 1));
+      rs[static_cast<std::size_t>(i)] = R;
+    }
+  }
+  return encodeWaypoints(positions, rs);
+}
+
 }  // namespace
 
 void PlanningConstraints::validate() const {
@@ -399,6 +542,27 @@ void PlanningConstraints::validate() const {
   }
 }
 
+void SeedingSettings::validate() const {
+  if (iterations < 1) {
+    throw InvalidInput("planner.seeding_iterations",
+                       "must be at least 1, got " + std::to_string(iterations));
+  }
+  if (paths < 1 || paths > 16) {
+    throw InvalidInput("planner.seeding_paths",
+                       "must be between 1 and 16, got " + std::to_string(paths));
+  }
+}
+
+const char* toString(SeedingMethod method) {
+  switch (method) {
+    case SeedingMethod::None:
+      return "none";
+    case SeedingMethod::RrtStar:
+      return "rrt_star";
+  }
+  return "unknown";
+}
+
 void PlanningProblem::validate() const {
   vehicle.validate();
   environment.validate();
@@ -406,6 +570,15 @@ void PlanningProblem::validate() const {
   generator.validate();
   constraints.validate();
   optimizer.validate();
+  seeding.validate();
+  if (seeding.method != SeedingMethod::None &&
+      (planar || layout.mode() == ActuationMode::Underactuated)) {
+    throw InvalidInput("planner.seeding",
+                       std::string("RRT* seeding is available for the spline planners (fully "
+                                   "actuated and single-axis layouts), not for ") +
+                           (planar ? "the air table" : "burn-coast planning (this layout)") +
+                           "; use \"none\"");
+  }
   requireNonNegative(positionSpread, "planner.position_spread");
   requirePositive(attitudeSpread, "planner.attitude_spread");
   if (cost == CostModel::TimeFuel) {
@@ -637,6 +810,47 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       }
     }
   };
+  Plan out;
+  // Seeding: RRT* paths through the obstacles as further components of p_0, beside the
+  // broad Gaussian (docs/engine.md, Planning).
+  if (problem.seeding.method == SeedingMethod::RrtStar && problem.collision) {
+    const auto seedingStarted = std::chrono::steady_clock::now();
+    GeometricSeedOptions o;
+    const Vector3d lo = thrustBoundary.start.x.cwiseMin(thrustBoundary.goalPosition);
+    const Vector3d hi = thrustBoundary.start.x.cwiseMax(thrustBoundary.goalPosition);
+    o.lower = lo.array() - sigma;
+    o.upper = hi.array() + sigma;
+    o.clearance = problem.constraints.clearance;
+    // Fully actuated: the waypoints take the path's attitudes; single-axis: only its
+    // positions (the attitude follows the thrust), the attitudes stay the straight line's.
+    const bool pathAttitudes = problem.layout.mode() == ActuationMode::FullyActuated;
+    o.iterations = problem.seeding.iterations;
+    const double r = problem.collision->boundingRadius();
+    std::vector<double> weights{0.5};
+    std::vector<Eigen::VectorXd> means{ce.initialMean};
+    std::vector<Eigen::MatrixXd> covariances{ce.initialCovariance};
+    for (int p = 0; p < problem.seeding.paths && !stop.stop_requested(); ++p) {
+      o.seed = pathSeed(problem.optimizer.seed, p);
+      const std::optional<GeometricPath> path =
+          planGeometricPath(*problem.collision, thrustBoundary.start.R, thrustBoundary.start.x,
+                            boundary.goalAttitude, thrustBoundary.goalPosition, o, stop);
+      if (path) {
+        means.push_back(
+            waypointsAlong(*path, *gen, *problem.collision, pathAttitudes, r, attitudes));
+        covariances.push_back(ce.initialCovariance * kSeedCovarianceScale);
+        ++out.seedPaths;
+      }
+    }
+    if (out.seedPaths > 0) {
+      for (int p = 0; p < out.seedPaths; ++p) {
+        weights.push_back(0.5 / out.seedPaths);
+      }
+      ce.initialMixture =
+          GaussianMixture(std::move(weights), std::move(means), std::move(covariances));
+    }
+    out.seedingSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - seedingStarted).count();
+  }
   const AccelerationBounds accel =
       accelerationBounds(problem.vehicle, problem.layout,
                          std::min(problem.constraints.maxRate, problem.layout.maxRate()));
@@ -648,7 +862,6 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     };
   };
 
-  Plan out;
   out.method = problem.layout.mode() == ActuationMode::SingleAxis ? PlanMethod::Flatness
                                                                   : PlanMethod::Inversion;
   Eigen::VectorXd bestZ;
@@ -748,6 +961,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       ce.initialMean = result.mixture.overallMean();
       const Eigen::MatrixXd S = result.mixture.overallCovariance();
       ce.initialCovariance = 0.5 * (S + S.transpose());
+      ce.initialMixture = GaussianMixture();  // a seeded p_0 is the first stage's only
     }
     // The stages' status as one run's: cancelled, no feasible sample at all, or the last
     // stage's ending (converged or out of iterations) with a feasible best.

@@ -46,6 +46,21 @@ struct HorizonRange {
   double max = 0.0;  ///< ≥ min
 };
 
+/// How the optimizer's first distribution p_0 is made (docs/engine.md, Planning).
+enum class SeedingMethod {
+  None,     ///< the broad Gaussian around the straight line alone (Algorithm 1, step 2)
+  RrtStar,  ///< plus one narrow component per collision-free RRT* path (geometric_seed.hpp)
+};
+const char* toString(SeedingMethod method);
+
+struct SeedingSettings {
+  SeedingMethod method = SeedingMethod::None;
+  int iterations = 1000;  ///< RRT* iterations per path (the budget; never time), ≥ 1
+  int paths = 1;          ///< RRT* runs, one component each, 1…16
+  /// InvalidInput naming "planner.seeding_iterations" or "planner.seeding_paths".
+  void validate() const;
+};
+
 struct PlanningProblem {
   Vehicle vehicle;
   Environment environment;
@@ -63,6 +78,12 @@ struct PlanningProblem {
   double lambda = 1.0;                              ///< weight of fuel in TimeFuel
   std::shared_ptr<const CollisionQuery> collision;  ///< null: no obstacles
   CrossEntropySettings optimizer;
+  /// RrtStar: p_0 is a mixture of the broad Gaussian (weight 1/2) and, per RRT* path
+  /// found, a component at the waypoints that follow the path, with the broad covariance
+  /// scaled by 1/100 (weights 1/2 shared). Without obstacles, or when no path is found
+  /// within the budget, p_0 is the broad Gaussian alone. Spline planners only (not planar,
+  /// not burn–coast: validate() names "planner.seeding").
+  SeedingSettings seeding;
   /// Standard deviation of the initial waypoint distribution, m (Algorithm 1 step 2); 0:
   /// half the larger of 0.5 m and the start–goal distance, so that the ±2σ region covers
   /// the workspace between and around them.
@@ -116,6 +137,8 @@ struct Plan {
   double violation = std::numeric_limits<double>::infinity();
   double minClearance = std::numeric_limits<double>::infinity();  ///< over the samples, m
   std::vector<CrossEntropyStatistics> iterations;
+  int seedPaths = 0;            ///< RRT* paths that seeded p_0 (PlanningProblem::seeding)
+  double seedingSeconds = 0.0;  ///< wall time of the RRT* runs and their fits
 };
 
 /// Decodes z into waypoint positions and rotations (quaternions normalised).

@@ -48,6 +48,9 @@ ScenarioProblem makePlanningProblem(const Scenario& s) {
   p.optimizer.seed = s.planner.seed;
   p.optimizer.threads = s.planner.threads;
   p.optimizer.minElite = std::min(p.optimizer.minElite, p.optimizer.eliteSize());
+  p.seeding.method = s.planner.seeding;
+  p.seeding.iterations = s.planner.seedingIterations;
+  p.seeding.paths = s.planner.seedingPaths;
   if (p.freeHorizon) {
     // The range's own rules are checked on load; whether it holds a whole number of
     // control steps is the planner's: report it with the file, as a scenario error.

@@ -914,6 +914,16 @@ PlannerSpec readPlanner(Context& c, const json& j) {
   }
   p.threads = o.integer("threads", p.threads);
   p.controlStep = o.positive("control_step", p.controlStep, " (s)");
+  const std::string seeding = o.string("seeding", planner::toString(p.seeding));
+  if (seeding == "none") {
+    p.seeding = planner::SeedingMethod::None;
+  } else if (seeding == "rrt_star") {
+    p.seeding = planner::SeedingMethod::RrtStar;
+  } else {
+    fail(c, o.at("seeding"), "expected \"none\" or \"rrt_star\", found " + jsonQuoted(seeding));
+  }
+  p.seedingIterations = o.integer("seeding_iterations", p.seedingIterations);
+  p.seedingPaths = o.integer("seeding_paths", p.seedingPaths);
   o.finish();
 
   planner::CrossEntropySettings ce;
@@ -929,6 +939,11 @@ PlannerSpec readPlanner(Context& c, const json& j) {
   ce.threads = p.threads;
   try {
     ce.validate();
+    planner::SeedingSettings seed;
+    seed.method = p.seeding;
+    seed.iterations = p.seedingIterations;
+    seed.paths = p.seedingPaths;
+    seed.validate();
   } catch (const InvalidInput& e) {
     rethrow(c, e, "", {{"planner.max_iterations", "planner.iterations"}});
   }
@@ -1431,6 +1446,9 @@ nlohmann::ordered_json toJsonValue(const Scenario& s, const std::string& relativ
   p["seed"] = s.planner.seed;
   p["threads"] = s.planner.threads;
   p["control_step"] = finite(s.planner.controlStep, "planner.control_step");
+  p["seeding"] = planner::toString(s.planner.seeding);
+  p["seeding_iterations"] = s.planner.seedingIterations;
+  p["seeding_paths"] = s.planner.seedingPaths;
   j["planner"] = p;
   if (s.airTable) {
     const AirTableSpec& a = *s.airTable;

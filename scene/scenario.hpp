@@ -118,6 +118,10 @@ struct PlannerSpec {
   std::uint64_t seed = 1;      ///< any value
   int threads = 0;             ///< 0 = all cores, ≤ 1024
   double controlStep = 0.5;    ///< h, s, > 0 and ≤ the horizon
+  /// "none" or "rrt_star": seed the optimizer with RRT* paths (planner::SeedingSettings).
+  planner::SeedingMethod seeding = planner::SeedingMethod::None;
+  int seedingIterations = 1000;  ///< RRT* iterations per path, ≥ 1
+  int seedingPaths = 1;          ///< RRT* paths, 1…16
 };
 
 /// The air table (planar mode, planner/planar.hpp): present → the scenario is planned in the
