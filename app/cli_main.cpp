@@ -33,7 +33,8 @@ const char* kUsage = R"(usage: cubeplan-cli <command> [options]
 
 Commands:
   plan SCENARIO --out DIR [--seed S] [--threads N] [--samples N] [--iterations N]
-            [--rate HZ] [--epoch UTC] [--min-on-time S] [--no-plots]
+            [--seeding none|rrt_star] [--rate HZ] [--epoch UTC] [--min-on-time S]
+            [--no-plots]
             Plan the scenario (a JSON file, or the name of a built-in scenario; see
             `list`) with the cross-entropy optimizer, printing one line per
             iteration. Writes atomically DIR/plan.json and, at HZ rows per second
@@ -48,16 +49,18 @@ Commands:
             commands.csv, <name>_on_time: PWM on-times (s from the row's start,
             valve fully open) for valves whose shortest opening is S; they carry
             each thruster's impulse to within one minimum impulse bit.
+            --seeding overrides the scenario's planner.seeding (rrt_star: seed the
+            optimizer with RRT* paths through the obstacles, for narrow passages).
             Ctrl-C stops the optimizer and keeps the best plan found so far.
   validate SCENARIO
             Load and check a scenario (and its meshes) without planning.
   list      List the built-in scenarios.
-  bench [--repetitions R] [--threads N]
+  bench [--repetitions R] [--threads N] [--seeding none|rrt_star]
             Time the default scenario at the paper's settings (N = 1000, 11
             iterations) and the real-time settings (N = 250, 10 iterations), R runs
             each (default 3), and print medians of wall time, CPU time (all
             threads), time per sample, iterations, cost, dV and dH beside the
-            paper's figures.
+            paper's figures. --seeding overrides the scenario's planner.seeding.
   bench --study [--out DIR] [--placements P] [--iterations I] [--repetitions R]
             [--samples-list N1,N2,...] [--threads N] [--full] [--no-plots]
             The paper's Fig. 6: cost against iterations and runtime for
@@ -427,18 +430,21 @@ int main(int argc, char** argv) {
       }
       int repetitions = 3;
       std::optional<int> threads;
+      std::optional<cp::SeedingMethod> seeding;
       for (OptionCursor c{args}; !c.done(); ++c.i) {
         if (c.current() == "--repetitions") {
           repetitions = static_cast<int>(c.integer());
         } else if (c.current() == "--threads") {
           threads = static_cast<int>(c.integer());
+        } else if (c.current() == "--seeding") {
+          seeding = parseSeeding(c.value(), "--seeding");
         } else {
           std::fprintf(stderr, "cubeplan-cli bench: unknown option '%s'%s\n", c.current().c_str(),
                        isStudyOption(c.current()) ? " (it needs --study)" : "");
           return kExitUsage;
         }
       }
-      return runBench(repetitions, threads);
+      return runBench(repetitions, threads, seeding);
     }
     if (args[0] == "vpe") {
       return runVpeCommand(args);
@@ -473,6 +479,8 @@ int main(int argc, char** argv) {
           o.samples = static_cast<int>(c.integer());
         } else if (a == "--iterations") {
           o.iterations = static_cast<int>(c.integer());
+        } else if (a == "--seeding") {
+          o.seeding = parseSeeding(c.value(), "--seeding");
         } else if (a == "--rate") {
           o.rate = c.number();
         } else if (a == "--no-plots") {

@@ -283,6 +283,9 @@ std::vector<OutputFile> planFiles(const scene::Scenario& s, const planner::Plan&
   j["cubeplan_plan"] = 1;
   j["status"] = planner::toString(plan.status);
   j["method"] = planner::toString(plan.method);
+  j["seeding"] = {{"method", planner::toString(s.planner.seeding)},
+                  {"paths", plan.seedPaths},
+                  {"seconds", plan.seedingSeconds}};
   j["scenario"] = scene::toJsonValue(s, o.outDir);
   const planner::Metrics& m = plan.metrics;
   j["metrics"] = {
@@ -398,6 +401,9 @@ int runPlan(const PlanOptions& o) {
     s.planner.samples = *o.samples;
   if (o.iterations)
     s.planner.iterations = *o.iterations;
+  if (o.seeding) {
+    s.planner.seeding = *o.seeding;
+  }
   scene::ScenarioProblem sp = scene::makePlanningProblem(s);
   for (const std::string& w : sp.warnings) {
     std::fprintf(stderr, "warning: %s\n", w.c_str());
@@ -459,6 +465,10 @@ int runPlan(const PlanOptions& o) {
 
   std::printf("\n%s after %zu iterations: cost %.6g\n", planner::toString(plan.status),
               plan.iterations.size(), plan.cost);
+  if (s.planner.seeding == planner::SeedingMethod::RrtStar) {
+    std::printf("  seeding: RRT* found %d of %d path(s) in %.2f s\n", plan.seedPaths,
+                s.planner.seedingPaths, plan.seedingSeconds);
+  }
   if (const PaperFigures* paper = paperFiguresFor(s)) {
     std::printf("  delta-V %.4f m/s (the paper, %s: %.3g)\n", m.deltaV, paper->example,
                 paper->deltaV);
@@ -653,7 +663,18 @@ int runCheck(const std::string& dir) {
   return problems.empty() ? kExitOk : kExitCheckFailed;
 }
 
-int runBench(int repetitions, std::optional<int> threads) {
+planner::SeedingMethod parseSeeding(const std::string& value, const std::string& option) {
+  if (value == "none") {
+    return planner::SeedingMethod::None;
+  }
+  if (value == "rrt_star") {
+    return planner::SeedingMethod::RrtStar;
+  }
+  throw planner::InvalidInput(option, "expected none or rrt_star, got '" + value + "'");
+}
+
+int runBench(int repetitions, std::optional<int> threads,
+             std::optional<planner::SeedingMethod> seeding) {
   if (repetitions < 1) {
     throw planner::InvalidInput("--repetitions", "must be at least 1");
   }
@@ -690,6 +711,9 @@ int runBench(int repetitions, std::optional<int> threads) {
       s.planner.seed = static_cast<std::uint64_t>(r);
       if (threads)
         s.planner.threads = *threads;
+      if (seeding) {
+        s.planner.seeding = *seeding;
+      }
       const scene::ScenarioProblem sp = scene::makePlanningProblem(s);
       const auto t0 = std::chrono::steady_clock::now();
       const std::clock_t c0 = std::clock();  // CPU time of all threads: robust to load

@@ -26,8 +26,9 @@ struct PlanOptions {
   std::optional<int> threads;
   std::optional<int> samples;
   std::optional<int> iterations;
-  std::optional<double> minOnTime;  ///< s: add PWM on-time columns to commands.csv
-  double rate = 10.0;               ///< Hz of trajectory.csv, commands.csv and the CCSDS files
+  std::optional<planner::SeedingMethod> seeding;  ///< --seeding: overrides planner.seeding
+  std::optional<double> minOnTime;                ///< s: add PWM on-time columns to commands.csv
+  double rate = 10.0;  ///< Hz of trajectory.csv, commands.csv and the CCSDS files
   std::string epoch = planner::kDefaultCcsdsEpoch;  ///< UTC of t = 0 in the CCSDS files
   bool plots = true;  ///< also write the PNG plots (path, thrust, torque, velocity, ...)
 };
@@ -65,8 +66,12 @@ int runReplay(const std::string& dir);
 int runCheck(const std::string& dir);
 /// Times the default scenario at the paper's settings (N = 1000, 11 iterations) and at
 /// the real-time settings (N = 250, 10 iterations), `repetitions` runs each with seeds
-/// 1..repetitions, and prints medians beside the paper's figures.
-int runBench(int repetitions, std::optional<int> threads);
+/// 1..repetitions, and prints medians beside the paper's figures. `seeding` overrides the
+/// scenario's planner.seeding (e.g. to time what RRT* seeding costs).
+int runBench(int repetitions, std::optional<int> threads,
+             std::optional<planner::SeedingMethod> seeding = {});
+/// "none" or "rrt_star" (planner::SeedingMethod); InvalidInput naming `option` otherwise.
+planner::SeedingMethod parseSeeding(const std::string& value, const std::string& option);
 
 /// The cost-against-effort study of the paper's Fig. 6 (`bench --study`).
 struct StudyOptions {

@@ -36,7 +36,7 @@ struct GeometricSeedOptions {
   /// for the smooth trajectory's deviation from the path and for the optimizer's swept
   /// collision margin. Reduced (down to 0) where the start or the goal is closer.
   double margin = 0.03;
-  int iterations = 1000;  ///< RRT* iterations (the budget), ≥ 1
+  int iterations = 1500;  ///< RRT* iterations (the budget), ≥ 1
   std::uint64_t seed = 1;
   /// Probability that a sample is the goal state (goal bias).
   double goalBias = 0.05;

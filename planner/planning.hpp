@@ -55,7 +55,7 @@ const char* toString(SeedingMethod method);
 
 struct SeedingSettings {
   SeedingMethod method = SeedingMethod::None;
-  int iterations = 1000;  ///< RRT* iterations per path (the budget; never time), ≥ 1
+  int iterations = 1500;  ///< RRT* iterations per path (the budget; never time), ≥ 1
   int paths = 1;          ///< RRT* runs, one component each, 1…16
   /// InvalidInput naming "planner.seeding_iterations" or "planner.seeding_paths".
   void validate() const;

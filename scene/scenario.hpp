@@ -120,7 +120,7 @@ struct PlannerSpec {
   double controlStep = 0.5;    ///< h, s, > 0 and ≤ the horizon
   /// "none" or "rrt_star": seed the optimizer with RRT* paths (planner::SeedingSettings).
   planner::SeedingMethod seeding = planner::SeedingMethod::None;
-  int seedingIterations = 1000;  ///< RRT* iterations per path, ≥ 1
+  int seedingIterations = 1500;  ///< RRT* iterations per path, ≥ 1
   int seedingPaths = 1;          ///< RRT* paths, 1…16
 };
 
