@@ -99,7 +99,7 @@ cli_exit(unknown_option 2 plan reconfiguration-t10 --out ${out}/x --bogus)
 # that the plan starts there (0.1 deg, 1e-5 rad/s) and the vehicle ends within the goal
 # tolerances (1 cm, 1 mm/s) at the goal rate (1e-4 rad/s; attitude 0.5 deg where given).
 foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 reconfiguration-vacco
-        crater-acsz crater-t10 airtable-docking airtable-obstacles)
+        crater-acsz crater-t10 narrow-slot-t10 airtable-docking airtable-obstacles)
   add_test(NAME cli.builtin.${s}.plan
            COMMAND cubeplan-cli plan ${s} --out ${out}/builtin-${s} --samples 300
                    --iterations 8 --seed 5)
