@@ -100,7 +100,7 @@ TEST(NarrowSlot, SeedingIsAFunctionOfTheSeedAloneWhateverTheThreadCount) {
 TEST(NarrowSlot, SeedingSettingsRoundTripAndBadValuesNameTheField) {
   const cs::Scenario s = slot();
   EXPECT_EQ(s.planner.seeding, cp::SeedingMethod::RrtStar);
-  const cs::Scenario back = cs::parseScenario(cs::toJson(s), "slot.json").scenario;
+  const cs::Scenario back = cs::parseScenario(cs::toJson(s), "slot.json", ".").scenario;
   EXPECT_EQ(back.planner.seeding, cp::SeedingMethod::RrtStar);
   EXPECT_EQ(back.planner.seedingIterations, s.planner.seedingIterations);
   EXPECT_EQ(back.planner.seedingPaths, s.planner.seedingPaths);
@@ -110,7 +110,7 @@ TEST(NarrowSlot, SeedingSettingsRoundTripAndBadValuesNameTheField) {
   ASSERT_NE(at, std::string::npos);
   text.replace(at, 10, "\"rrt\"");
   try {
-    (void)cs::parseScenario(text, "slot.json");
+    (void)cs::parseScenario(text, "slot.json", ".");
     FAIL() << "accepted an unknown seeding";
   } catch (const cs::ScenarioError& e) {
     EXPECT_NE(std::string(e.what()).find("slot.json: planner.seeding: expected \"none\" or "
