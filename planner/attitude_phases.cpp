@@ -38,6 +38,10 @@ Vec7 stateVector(const Vector3d& x, const Vector3d& v) {
 
 const std::vector<Matrix3d> kNoWaypoints;
 
+// RK4 steps per control step of a coast in a position-dependent field (polyhedron): the
+// field changes over metres, a coast lasts seconds, so the local error is far below 1e-12 m.
+constexpr int kCoastSubsteps = 8;
+
 // Largest distance from the goal of the end slew's coast, m (|a_ext| t_e² / 2 for a goal
 // at rest): below the 1 cm goal tolerance of the built-in scenarios.
 constexpr double kMaxEndDrift = 0.005;
@@ -74,21 +78,33 @@ AttitudePhases::AttitudePhases(const Vehicle& vehicle, const Environment& enviro
     const double drift = std::floor(std::sqrt(2.0 * kMaxEndDrift / aGoal) / controlStep + 1e-9);
     endDuration_ = std::min(endDuration_, std::max(1.0, drift) * controlStep);
   }
-  generator_ = translationalGenerator(environment_, vehicle_.mass);
   const auto n = static_cast<std::size_t>(steps);
   // The end slew may be shorter than the start slew: its table ends at the goal.
   const auto nEnd = static_cast<std::size_t>(std::lround(endDuration_ / controlStep));
-  const Mat7 one = (generator_ * controlStep).exp();
   startCoast_.resize(n + 1);
   endCoast_.resize(nEnd + 1);
   startCoast_[0] = stateVector(boundary_.start.x, boundary_.start.v);
-  endCoast_[0] = (generator_ * -endDuration_).exp() *
-                 stateVector(boundary_.goalPosition, boundary_.goalVelocity);
-  for (std::size_t k = 1; k <= n; ++k) {
-    startCoast_[k] = one * startCoast_[k - 1];
-  }
-  for (std::size_t k = 1; k <= nEnd; ++k) {
-    endCoast_[k] = one * endCoast_[k - 1];
+  if (environment_.affine()) {
+    generator_ = translationalGenerator(environment_, vehicle_.mass);
+    const Mat7 one = (generator_ * controlStep).exp();
+    endCoast_[0] = (generator_ * -endDuration_).exp() *
+                   stateVector(boundary_.goalPosition, boundary_.goalVelocity);
+    for (std::size_t k = 1; k <= n; ++k) {
+      startCoast_[k] = one * startCoast_[k - 1];
+    }
+    for (std::size_t k = 1; k <= nEnd; ++k) {
+      endCoast_[k] = one * endCoast_[k - 1];
+    }
+  } else {
+    // A position-dependent field: the coasts are integrated (RK4 at h/kCoastSubsteps),
+    // the end coast backwards from the goal.
+    for (std::size_t k = 1; k <= n; ++k) {
+      startCoast_[k] = integrateCoast(startCoast_[k - 1], controlStep);
+    }
+    endCoast_[nEnd] = stateVector(boundary_.goalPosition, boundary_.goalVelocity);
+    for (std::size_t k = nEnd; k > 0; --k) {
+      endCoast_[k - 1] = integrateCoast(endCoast_[k], -controlStep);
+    }
   }
   // The thrust phase runs from the coasted start to the state that coasts onto the goal.
   thrust_.start.x = startCoast_[n].head<3>();
@@ -104,12 +120,42 @@ void AttitudePhases::coastAt(double t, bool end, Vector3d& x, Vector3d& v, Vecto
   Vec7 s;
   if (std::abs(k - r) < 1e-9 && r >= 0.0 && r < static_cast<double>(table.size())) {
     s = table[static_cast<std::size_t>(r)];
-  } else {
+  } else if (environment_.affine()) {
     s = (generator_ * t).exp() * table[0];
+  } else {
+    const double below = std::clamp(std::floor(k), 0.0, static_cast<double>(table.size() - 1));
+    s = integrateCoast(table[static_cast<std::size_t>(below)], t - below * step_);
   }
   x = s.head<3>();
   v = s.segment<3>(3);
-  a = (generator_ * s).segment<3>(3);
+  a = coastAcceleration(s);
+}
+
+Vector3d AttitudePhases::coastAcceleration(const Vec7& s) const {
+  if (environment_.affine()) {
+    return (generator_ * s).segment<3>(3);
+  }
+  return environment_.force(s.head<3>(), s.segment<3>(3), vehicle_.mass) / vehicle_.mass;
+}
+
+Vec7 AttitudePhases::integrateCoast(const Vec7& s0, double dt) const {
+  const int steps =
+      std::max(1, static_cast<int>(std::ceil(std::abs(dt) / step_ * kCoastSubsteps - 1e-9)));
+  const double h = dt / steps;
+  auto rate = [this](const Vec7& s) {
+    Vec7 d;
+    d << s.segment<3>(3), coastAcceleration(s), 0.0;
+    return d;
+  };
+  Vec7 s = s0;
+  for (int i = 0; i < steps; ++i) {
+    const Vec7 k1 = rate(s);
+    const Vec7 k2 = rate(s + 0.5 * h * k1);
+    const Vec7 k3 = rate(s + 0.5 * h * k2);
+    const Vec7 k4 = rate(s + h * k3);
+    s += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+  return s;
 }
 
 void AttitudePhases::fit(const TrajectoryPoint& first, const TrajectoryPoint& last,
@@ -184,7 +230,7 @@ void AttitudePhases::sampleSlew(const RotationCurve& curve, bool end, SampledTra
     const Vec7& s = table[static_cast<std::size_t>(k)];
     const double tau = k == full - 1 ? duration : k * step_;
     TrajectoryPoint& p = out.points[static_cast<std::size_t>(j)];
-    p = slewPoint(curve, tau, s.head<3>(), s.segment<3>(3), (generator_ * s).segment<3>(3));
+    p = slewPoint(curve, tau, s.head<3>(), s.segment<3>(3), coastAcceleration(s));
     w << p.wrench.torque, p.wrench.force;
     out.allocationOk[static_cast<std::size_t>(j)] =
         layout_.allocateInto(w, out.commands.col(j)) ? 1 : 0;

@@ -26,8 +26,9 @@
 /// Each slew is the attitude curve (34) without waypoints (one cubic in exponential
 /// coordinates matching attitude and rate at both ends), so attitude and rate are
 /// continuous over the whole plan and the torque is exact: J ω̇ + ω × Jω − τ_ext.
-/// The translation of a coast is exact: the external force is affine in (x, ẋ) for every
-/// environment model, so the coast is the matrix exponential of the linear system.
+/// The translation of a coast is exact where the external force is affine in (x, ẋ) (HCW,
+/// constant gravity, none): the coast is the matrix exponential of the linear system. In
+/// the polyhedron's field the coast is integrated by RK4 at an eighth of the control step.
 /// t_s = t_e = the smallest whole number of control steps at least as long as a
 /// rest-to-rest half turn about the axis of largest inertia by that cubic at half the
 /// ACS torque bound, √(6π J_max / (τ_max / 2)) (34 s for the Table 1 vehicle and ACS);
@@ -83,6 +84,8 @@ class AttitudePhases {
                             const Eigen::Vector3d& v, const Eigen::Vector3d& a) const;
   void coastAt(double t, bool end, Eigen::Vector3d& x, Eigen::Vector3d& v,
                Eigen::Vector3d& a) const;
+  Eigen::Vector3d coastAcceleration(const Eigen::Matrix<double, 7, 1>& s) const;
+  Eigen::Matrix<double, 7, 1> integrateCoast(const Eigen::Matrix<double, 7, 1>& s, double dt) const;
   void sampleSlew(const RotationCurve& curve, bool end, SampledTrajectory& out, int stride) const;
 
   Vehicle vehicle_;

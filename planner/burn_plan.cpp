@@ -910,6 +910,13 @@ Plan planBurnCoast(const PlanningProblem& problem, const CrossEntropyOptimizer::
                                            ") plans over a fixed horizon: set horizon.free "
                                            "to false and give horizon.duration");
   }
+  if (!problem.environment.affine()) {
+    throw InvalidInput("environment.model",
+                       "the burn-coast planner (" + problem.layout.name() +
+                           ") needs a force affine in the state (hcw, gravity or none); the "
+                           "polyhedron's field depends on the position: use a layout the "
+                           "flatness or inversion maps can plan");
+  }
   if (problem.boundary.start.w.norm() > 1e-12) {
     throw InvalidInput("start.angular_velocity",
                        "the burn-coast planner (" + problem.layout.name() +

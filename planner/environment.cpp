@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 
+#include <stdexcept>
 #include <string>
 
 #include "planner/errors.hpp"
@@ -28,8 +29,46 @@ Environment Environment::none() {
   return e;
 }
 
+Environment Environment::polyhedronGravity(std::shared_ptr<const PolyhedronGravity> field,
+                                           const Eigen::Vector3d& spin, std::string body) {
+  Environment e;
+  e.model = Model::Polyhedron;
+  e.body = std::move(body);
+  e.gm = field ? field->gm() : 0.0;
+  e.spin = spin;
+  e.polyhedron = std::move(field);
+  return e;
+}
+
 void Environment::validate(const char* prefix) const {
   const std::string p(prefix);
+  if (model == Model::Polyhedron) {
+    if (body.empty()) {
+      throw InvalidInput(p + ".body", "must name the mesh obstacle whose gravity acts");
+    }
+    if (density != 0.0 && gm != 0.0) {
+      throw InvalidInput(p + ".gm", "give the body's density or its gm, not both");
+    }
+    if (gm != 0.0) {
+      requirePositive(gm, p + ".gm");
+    } else if (density != 0.0) {
+      requirePositive(density, p + ".density");
+    } else {
+      throw InvalidInput(p + ".density",
+                         "is required for the model \"polyhedron\" (kg/m³), or give gm (m³/s²)");
+    }
+    for (int i = 0; i < 3; ++i) {
+      requireFinite(spin[i], p + ".spin[" + std::to_string(i) + "]");
+    }
+  } else {
+    const char* fields[] = {".body", ".density", ".gm", ".spin"};
+    const bool set[] = {!body.empty(), density != 0.0, gm != 0.0, spin.squaredNorm() != 0.0};
+    for (int i = 0; i < 4; ++i) {
+      if (set[i]) {
+        throw InvalidInput(p + fields[i], "applies only to the model \"polyhedron\"");
+      }
+    }
+  }
   if (model == Model::Hcw) {
     requirePositive(orbitRate, p + ".orbit_rate");
   }
@@ -62,8 +101,38 @@ Eigen::Vector3d Environment::force(const Eigen::Vector3d& x, const Eigen::Vector
       return mass * gravity;
     case Model::None:
       return mass * (tilt - viscousFriction * v);
+    case Model::Polyhedron: {
+      if (!polyhedron) {
+        throw InvalidInput("environment.body", "the polyhedron's field was not built");
+      }
+      const Eigen::Vector3d r = x - polyhedron->centerOfMass();
+      return mass *
+             (polyhedron->smoothAcceleration(x) - 2.0 * spin.cross(v) - spin.cross(spin.cross(r)));
+    }
   }
   return Eigen::Vector3d::Zero();
+}
+
+void Environment::forceDerivatives(const Eigen::Vector3d* x, double mass,
+                                   Eigen::Vector3d out[3]) const {
+  if (model != Model::Polyhedron) {
+    out[0] = force(x[0], x[1], mass);
+    out[1] = forceDerivative(x[1], x[2], mass);
+    out[2] = forceDerivative(x[2], x[3], mass);
+    return;
+  }
+  if (!polyhedron) {
+    throw InvalidInput("environment.body", "the polyhedron's field was not built");
+  }
+  const SmoothGravity g = polyhedron->smooth(x[0]);
+  const Eigen::Vector3d r = x[0] - polyhedron->centerOfMass();
+  Eigen::Vector3d hvv;
+  for (int i = 0; i < 3; ++i) {
+    hvv[i] = x[1].dot(g.hessian[static_cast<std::size_t>(i)] * x[1]);
+  }
+  out[0] = mass * (g.acceleration - 2.0 * spin.cross(x[1]) - spin.cross(spin.cross(r)));
+  out[1] = mass * (g.jacobian * x[1] - 2.0 * spin.cross(x[2]) - spin.cross(spin.cross(x[1])));
+  out[2] = mass * (g.jacobian * x[2] + hvv - 2.0 * spin.cross(x[3]) - spin.cross(spin.cross(x[2])));
 }
 
 Eigen::Vector3d Environment::forceDerivative(const Eigen::Vector3d& xk, const Eigen::Vector3d& xk1,
@@ -73,6 +142,11 @@ Eigen::Vector3d Environment::forceDerivative(const Eigen::Vector3d& xk, const Ei
   }
   if (model == Model::None) {
     return -mass * viscousFriction * xk1;  // the tilt is constant
+  }
+  if (model == Model::Polyhedron) {
+    throw std::logic_error(
+        "Environment::forceDerivative: the polyhedron's force depends on "
+        "the position; use forceDerivatives()");
   }
   return Eigen::Vector3d::Zero();  // constant
 }
@@ -92,6 +166,8 @@ const char* Environment::modelName() const {
       return "hcw";
     case Model::Gravity:
       return "gravity";
+    case Model::Polyhedron:
+      return "polyhedron";
     case Model::None:
       break;
   }

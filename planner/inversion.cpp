@@ -186,10 +186,13 @@ TrajectoryPoint TrajectoryGenerator::invertFlat(const Vector3d* x, const Rotatio
   const Vector3d& J = vehicle_.inertia;
   const double s = branch;
 
-  // α = m ẍ − f_ext and its first two derivatives (f_ext is affine in (x, ẋ)).
-  const Vector3d alpha = m * x[2] - environment_.force(x[0], x[1], m);
-  const Vector3d alphaD = m * x[3] - environment_.forceDerivative(x[1], x[2], m);
-  const Vector3d alphaDD = m * x[4] - environment_.forceDerivative(x[2], x[3], m);
+  // α = m ẍ − f_ext and its first two derivatives along the curve (exact for the affine
+  // models and for the polyhedron's cached field, whose Jacobian and Hessians enter).
+  Vector3d f[3];
+  environment_.forceDerivatives(x, m, f);
+  const Vector3d alpha = m * x[2] - f[0];
+  const Vector3d alphaD = m * x[3] - f[1];
+  const Vector3d alphaDD = m * x[4] - f[2];
 
   // Unit thrust direction n and derivatives.
   const Vector3d e = axis_;
