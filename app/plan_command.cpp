@@ -171,7 +171,7 @@ planner::CcsdsMetadata ccsdsMetadata(const scene::Scenario& s, const std::string
   m.frame = planner::ccsdsFrameFor(s.environment.model);
   m.comments.push_back(std::string("Planned by CubePlan ") + CUBEPLAN_VERSION + ", scenario " +
                        kvnName(s.name) + ".");
-  char buf[160];
+  char buf[320];
   switch (s.environment.model) {
     case planner::Environment::Model::Hcw:
       std::snprintf(buf, sizeof buf,
@@ -189,6 +189,17 @@ planner::CcsdsMetadata ccsdsMetadata(const scene::Scenario& s, const std::string
                     s.environment.gravity.z());
       m.comments.push_back(buf);
       m.comments.push_back("the scenario origin.");
+      break;
+    case planner::Environment::Model::Polyhedron:
+      std::snprintf(buf, sizeof buf,
+                    "Polyhedron gravity of obstacle '%.40s' (%s %.6g %s), body spin "
+                    "(%.6g, %.6g, %.6g) rad/s;",
+                    s.environment.body.c_str(), s.environment.gm > 0.0 ? "GM" : "density",
+                    s.environment.gm > 0.0 ? s.environment.gm : s.environment.density,
+                    s.environment.gm > 0.0 ? "m**3/s**2" : "kg/m**3", s.environment.spin.x(),
+                    s.environment.spin.y(), s.environment.spin.z());
+      m.comments.push_back(buf);
+      m.comments.push_back("body-fixed scenario axes; CENTER_NAME is the scenario origin.");
       break;
     case planner::Environment::Model::None:
       m.comments.push_back("No external force; CENTER_NAME is the scenario origin.");

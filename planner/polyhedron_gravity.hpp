@@ -74,7 +74,7 @@ class PolyhedronGravity {
   PolyhedronGravity& operator=(const PolyhedronGravity&) = delete;
 
   /// The lattice spacing the scene uses, m (error measured in docs/engine.md).
-  static constexpr double kDefaultCacheSpacing = 0.25;
+  static constexpr double kDefaultCacheSpacing = 0.5;
   /// G = 6.67430e-11 m³/(kg s²) (CODATA 2018).
   static constexpr double kGravitationalConstant = 6.67430e-11;
 

@@ -171,4 +171,89 @@ TriangleMesh makeCraterMesh(const CraterParameters& p) {
   return mesh;
 }
 
+TriangleMesh makeCraterBodyMesh(const CraterBodyParameters& b) {
+  const CraterParameters& p = b.crater;
+  validate(p);
+  const double half = 0.5 * p.size;
+  if (!(b.halfWidth > half) || !std::isfinite(b.halfWidth)) {
+    throw InvalidInput("crater_body.half_width", "must be finite and exceed half the patch size");
+  }
+  planner::requirePositive(b.depth, "crater_body.depth");
+  if (!(b.growth > 1.0) || !std::isfinite(b.growth)) {
+    throw InvalidInput("crater_body.growth", "must be finite and greater than 1");
+  }
+  planner::requirePositive(b.curvature, "crater_body.curvature");
+  const std::vector<Boulder> boulders = placeBoulders(p);
+  // Grid coordinates: the patch's own (as makeCraterMesh), then geometrically graded.
+  const int n = p.cells;
+  const double step = p.size / n;
+  std::vector<double> outer;
+  for (double s = step * b.growth, x = half + s;; s *= b.growth, x += s) {
+    if (x >= b.halfWidth - 0.5 * s) {
+      outer.push_back(b.halfWidth);
+      break;
+    }
+    outer.push_back(x);
+  }
+  std::vector<double> xs;
+  for (auto it = outer.rbegin(); it != outer.rend(); ++it) {
+    xs.push_back(-*it);
+  }
+  for (int i = 0; i <= n; ++i) {
+    xs.push_back(i == n ? half : -half + i * step);
+  }
+  xs.insert(xs.end(), outer.begin(), outer.end());
+  const int g = static_cast<int>(xs.size()) - 1;  // cells per side
+  TriangleMesh mesh;
+  const auto id = [g](int i, int j) { return j * (g + 1) + i; };
+  for (int j = 0; j <= g; ++j) {
+    for (int i = 0; i <= g; ++i) {
+      const double x = xs[static_cast<std::size_t>(i)], y = xs[static_cast<std::size_t>(j)];
+      const double d = std::max(0.0, std::max(std::abs(x), std::abs(y)) - half);
+      mesh.vertices.emplace_back(x, y, height(p, boulders, x, y) - d * d / (2.0 * b.curvature));
+    }
+  }
+  const int offset = static_cast<int>(xs.size()) - 1 - static_cast<int>(outer.size()) - n;
+  for (int j = 0; j < g; ++j) {
+    for (int i = 0; i < g; ++i) {
+      const int a = id(i, j), bb = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
+      // The same checkerboard of diagonals as makeCraterMesh inside the patch.
+      if ((i - offset + j - offset) % 2 == 0) {
+        mesh.triangles.emplace_back(a, bb, c);
+        mesh.triangles.emplace_back(a, c, d);
+      } else {
+        mesh.triangles.emplace_back(a, bb, d);
+        mesh.triangles.emplace_back(bb, c, d);
+      }
+    }
+  }
+  // The top's border, counter-clockwise seen from above, and the bottom ring below it.
+  std::vector<int> ring;
+  for (int i = 0; i < g; ++i)
+    ring.push_back(id(i, 0));
+  for (int j = 0; j < g; ++j)
+    ring.push_back(id(g, j));
+  for (int i = g; i > 0; --i)
+    ring.push_back(id(i, g));
+  for (int j = g; j > 0; --j)
+    ring.push_back(id(0, j));
+  const int bottom0 = static_cast<int>(mesh.vertices.size());
+  for (int v : ring) {
+    const Eigen::Vector3d& top = mesh.vertices[static_cast<std::size_t>(v)];
+    mesh.vertices.emplace_back(top.x(), top.y(), -b.depth);
+  }
+  const int center = static_cast<int>(mesh.vertices.size());
+  mesh.vertices.emplace_back(0.0, 0.0, -b.depth);
+  const int r = static_cast<int>(ring.size());
+  for (int k = 0; k < r; ++k) {
+    const int k1 = (k + 1) % r;
+    const int p0 = ring[static_cast<std::size_t>(k)], p1 = ring[static_cast<std::size_t>(k1)];
+    const int b0 = bottom0 + k, b1 = bottom0 + k1;
+    mesh.triangles.emplace_back(p0, b0, b1);
+    mesh.triangles.emplace_back(p0, b1, p1);
+    mesh.triangles.emplace_back(center, b1, b0);
+  }
+  return mesh;
+}
+
 }  // namespace cubeplan::scene

@@ -43,4 +43,24 @@ double craterHeight(const CraterParameters& parameters, double x, double y);
 /// watertight. Throws planner::InvalidInput naming "crater.<field>".
 TriangleMesh makeCraterMesh(const CraterParameters& parameters = {});
 
+/// A closed block of asteroid around the crater patch, for the polyhedron-gravity
+/// variants (resources/meshes/crater-body.stl, checked like crater.stl by
+/// tests/scene/test_crater.cpp).
+struct CraterBodyParameters {
+  CraterParameters crater;   ///< the patch: its grid vertices are makeCraterMesh()'s
+  double halfWidth = 100.0;  ///< the top spans x, y ∈ [−halfWidth, halfWidth], m
+  double depth = 120.0;      ///< the flat bottom at z = −depth, m
+  double growth = 1.5;       ///< cell-size ratio of the graded grid outside the patch (> 1)
+  double curvature = 150.0;  ///< radius of the fall-off outside the patch, m (> 0)
+};
+
+/// The top is the crater height field (craterHeight) on a grid that is the patch's own
+/// grid inside |x|, |y| ≤ size/2 and grows geometrically by `growth` beyond it up to
+/// ±halfWidth, lowered outside the patch by d²/(2·curvature) (d the distance beyond the
+/// patch's square, so the patch itself is unchanged and the surface stays C¹); vertical
+/// side walls; a flat bottom fanned from its centre. Closed and consistently oriented
+/// (outward normals). Throws planner::InvalidInput naming "crater_body.<field>" or
+/// "crater.<field>".
+TriangleMesh makeCraterBodyMesh(const CraterBodyParameters& parameters = {});
+
 }  // namespace cubeplan::scene

@@ -7,8 +7,61 @@
 #include <string>
 
 #include "planner/errors.hpp"
+#include "scene/mesh_repository.hpp"
 
 namespace cubeplan::scene {
+
+std::shared_ptr<const planner::PolyhedronGravity> makePolyhedronGravity(const Scenario& s) {
+  const planner::Environment& e = s.environment;
+  const std::string field = "environment.body";
+  const auto it = std::find_if(s.obstacles.begin(), s.obstacles.end(),
+                               [&](const ObstacleSpec& o) { return o.name == e.body; });
+  if (it == s.obstacles.end()) {
+    std::string names;
+    for (const ObstacleSpec& o : s.obstacles) {
+      if (o.shape == ObstacleSpec::Shape::Mesh) {
+        names += (names.empty() ? "'" : ", '") + o.name + "'";
+      }
+    }
+    throw ScenarioError(s.sourcePath, field,
+                        "names no obstacle ('" + e.body +
+                            "'); expected the name of a mesh "
+                            "obstacle" +
+                            (names.empty() ? std::string(" (the scenario has none)")
+                                           : " (mesh obstacles: " + names + ")"));
+  }
+  if (it->shape != ObstacleSpec::Shape::Mesh) {
+    throw ScenarioError(s.sourcePath, field,
+                        "obstacle '" + e.body + "' is a " +
+                            (it->shape == ObstacleSpec::Shape::Box ? "box" : "sphere") +
+                            ", not a mesh; the polyhedron gravity needs a closed mesh");
+  }
+  const std::string file = it->meshResolved.empty() ? it->mesh : it->meshResolved;
+  const auto index = static_cast<std::size_t>(it - s.obstacles.begin());
+  std::shared_ptr<const MeshImport> imported;
+  try {
+    imported = MeshRepository::global().get(file, it->scale);
+  } catch (const MeshError& ex) {
+    throw ScenarioError(s.sourcePath, "obstacles[" + std::to_string(index) + "].mesh", ex.what());
+  }
+  const Eigen::Matrix3d R = it->orientation.normalized().toRotationMatrix();
+  std::vector<Eigen::Vector3d> vertices;
+  vertices.reserve(imported->mesh.vertices.size());
+  for (const Eigen::Vector3d& v : imported->mesh.vertices) {
+    vertices.push_back(R * v + it->position);
+  }
+  try {
+    return std::make_shared<const planner::PolyhedronGravity>(
+        std::move(vertices), imported->mesh.triangles, e.density, e.gm,
+        planner::PolyhedronGravity::kDefaultCacheSpacing, field);
+  } catch (const planner::InvalidInput& ex) {
+    std::string problem = std::string(ex.what()).substr(ex.field().size() + 2);
+    if (ex.field() == field) {
+      problem = "obstacle '" + e.body + "' (" + file + ") " + problem;
+    }
+    throw ScenarioError(s.sourcePath, ex.field(), problem);
+  }
+}
 
 ScenarioProblem makePlanningProblem(const Scenario& s) {
   ScenarioProblem out;
@@ -70,6 +123,9 @@ ScenarioProblem makePlanningProblem(const Scenario& s) {
   if (!s.obstacles.empty()) {
     out.world = std::make_shared<const CollisionWorld>(buildCollisionWorld(s, &out.warnings));
     p.collision = out.world;
+  }
+  if (p.environment.model == planner::Environment::Model::Polyhedron) {
+    p.environment.polyhedron = makePolyhedronGravity(s);
   }
   return out;
 }

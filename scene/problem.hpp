@@ -27,7 +27,18 @@ struct ScenarioProblem {
 /// are imported here: a missing or corrupt mesh throws ScenarioError naming
 /// obstacles[i].mesh). With "air_table": problem.planar and the PlanarWorld (see
 /// makePlanarWorld).
+/// With the environment model "polyhedron", problem.environment.polyhedron is the field
+/// of the obstacle environment.body (makePolyhedronGravity).
 ScenarioProblem makePlanningProblem(const Scenario& scenario);
+
+/// The Werner–Scheeres field of the mesh obstacle named by scenario.environment.body:
+/// its imported mesh (MeshRepository, at the obstacle's scale) placed at its pose, in
+/// frame axes, with environment.density or environment.gm. Throws ScenarioError (file =
+/// scenario.sourcePath) naming "environment.body" when no obstacle has that name, the
+/// obstacle is not a mesh, or the mesh is not a closed, consistently oriented surface;
+/// "obstacles[i].mesh" when the file cannot be imported; "environment.density" /
+/// "environment.gm" for those values.
+std::shared_ptr<const planner::PolyhedronGravity> makePolyhedronGravity(const Scenario& scenario);
 
 /// The start and goal poses the planner would refuse (planner::checkStartAndGoal's rule:
 /// the vehicle at the start pose, or at the goal position with the attitude the planner

@@ -668,14 +668,23 @@ planner::Environment readEnvironment(Context& c, const json& j) {
     e.model = planner::Environment::Model::Gravity;
   } else if (model == "none") {
     e.model = planner::Environment::Model::None;
+  } else if (model == "polyhedron") {
+    e.model = planner::Environment::Model::Polyhedron;
   } else {
     fail(c, o.at("model"),
-         "expected one of \"hcw\", \"gravity\", \"none\", found " + jsonQuoted(model));
+         "expected one of \"hcw\", \"gravity\", \"polyhedron\", \"none\", found " +
+             jsonQuoted(model));
   }
   e.orbitRate = o.number("orbit_rate", e.orbitRate);
   e.gravity = o.vector("gravity", e.gravity, "[gx, gy, gz] in m/s²");
   e.viscousFriction = o.number("viscous_friction", e.viscousFriction);
   e.tilt = o.vector("tilt", e.tilt, "[ax, ay, 0] in m/s², the in-plane gravity of the tilt");
+  // Polyhedron: the mesh obstacle's name (checked against the obstacles when the problem
+  // is built), its density or G M, and the body's spin in frame axes.
+  e.body = o.string("body", e.body);
+  e.density = o.number("density", e.density);
+  e.gm = o.number("gm", e.gm);
+  e.spin = o.vector("spin", e.spin, "[ωx, ωy, ωz] in rad/s, the body's rotation in frame axes");
   o.finish();
   try {
     e.validate("environment");
@@ -1332,6 +1341,17 @@ nlohmann::ordered_json toJsonValue(const Scenario& s, const std::string& relativ
   }
   if (s.environment.tilt.squaredNorm() != 0.0) {
     j["environment"]["tilt"] = vec(s.environment.tilt, "environment.tilt");
+  }
+  if (s.environment.model == planner::Environment::Model::Polyhedron) {
+    j["environment"]["body"] = s.environment.body;
+    if (s.environment.gm != 0.0) {
+      j["environment"]["gm"] = finite(s.environment.gm, "environment.gm");
+    } else {
+      j["environment"]["density"] = finite(s.environment.density, "environment.density");
+    }
+    if (s.environment.spin.squaredNorm() != 0.0) {
+      j["environment"]["spin"] = vec(s.environment.spin, "environment.spin");
+    }
   }
 
   ojson obstacles = ojson::array();

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "planner/errors.hpp"
+#include "planner/polyhedron_gravity.hpp"
 #include "scene/crater.hpp"
 #include "scene/mesh.hpp"
 #include "scene/scenario.hpp"
@@ -220,4 +221,53 @@ TEST(CraterMesh, ShippedStlImportsAsAnOpenWeldedSurface) {
   EXPECT_NEAR(r.bounds.min().x(), -6.0, 1e-6);
   EXPECT_NEAR(r.bounds.max().y(), 6.0, 1e-6);
   EXPECT_NEAR(r.bounds.min().z(), -1.0, 2.0 * p.roughness);
+}
+
+// The closed crater body (resources/meshes/crater-body.stl, the polyhedron-gravity
+// variants' obstacle): the shipped file is the generator's output (regenerated with
+// CUBEPLAN_REGENERATE_RESOURCES=1), its top inside the patch is crater.stl's surface, and
+// it is a closed, consistently oriented polyhedron whose gravity can be built.
+TEST(CraterBodyMesh, ShippedStlMatchesTheGeneratorAndIsAClosedPolyhedron) {
+  const std::string shipped = cubeplan::scene::resourceDirectory() + "/meshes/crater-body.stl";
+  const TriangleMesh m = cubeplan::scene::makeCraterBodyMesh();
+  if (const char* regen = std::getenv("CUBEPLAN_REGENERATE_RESOURCES");
+      regen && std::string(regen) == "1") {
+    cubeplan::scene::writeBinaryStl(m, shipped);
+  }
+  ASSERT_TRUE(fs::exists(shipped)) << shipped;
+  const fs::path dir = tempDir("body");
+  const std::string fresh = (dir / "crater-body.stl").string();
+  cubeplan::scene::writeBinaryStl(m, fresh);
+  const std::vector<float> a = readStlFacets(shipped);
+  const std::vector<float> b = readStlFacets(fresh);
+  ASSERT_EQ(a.size(), b.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    worst = std::max(worst, static_cast<double>(std::abs(a[i] - b[i])));
+  }
+  EXPECT_LT(worst, 1e-4) << "regenerate with CUBEPLAN_REGENERATE_RESOURCES=1";
+  fs::remove_all(dir);
+
+  const auto r = cubeplan::scene::importMesh(shipped);
+  EXPECT_EQ(r.boundaryEdges, 0);
+  EXPECT_EQ(r.nonManifoldEdges, 0);
+  EXPECT_EQ(r.degenerateTrianglesRemoved, 0);
+  EXPECT_EQ(r.mesh.triangles.size(), m.triangles.size());
+  // Every vertex of the open patch is a vertex of the body.
+  const TriangleMesh patch = cubeplan::scene::makeCraterMesh();
+  std::set<std::tuple<double, double, double>> body;
+  for (const Vector3d& v : m.vertices) {
+    body.emplace(v.x(), v.y(), v.z());
+  }
+  for (const Vector3d& v : patch.vertices) {
+    EXPECT_EQ(body.count({v.x(), v.y(), v.z()}), 1U) << v.transpose();
+  }
+  const cubeplan::planner::PolyhedronGravity g(r.mesh.vertices, r.mesh.triangles, 2000.0, 0.0);
+  // The 200 m × 200 m × 120 m block less the top's fall-off beyond the patch.
+  EXPECT_GT(g.volume(), 3.5e6);
+  EXPECT_LT(g.volume(), 200.0 * 200.0 * 120.0);
+  // Down at the crater floor points into the ground.
+  const Vector3d down = g.acceleration(Vector3d(0.0, 0.0, -0.8));
+  EXPECT_LT(down.z(), 0.0);
+  EXPECT_LT(std::hypot(down.x(), down.y()), 0.05 * std::abs(down.z()));
 }
