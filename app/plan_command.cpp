@@ -569,7 +569,12 @@ int runReplay(const std::string& dir) {
   // Executed open loop from the scenario's own start state.
   planner::State x = s.start;
   const planner::CommandSequence seq = planner::parseCommandsCsv(readText(d / "commands.csv"));
-  const planner::Integrator integrator(s.vehicle.body, s.environment);
+  // The environment the plan was made in (the polyhedron's field built from its mesh).
+  planner::Environment environment = s.environment;
+  if (environment.model == planner::Environment::Model::Polyhedron) {
+    environment.polyhedron = scene::makePolyhedronGravity(s);
+  }
+  const planner::Integrator integrator(s.vehicle.body, environment);
   for (std::size_t k = 0; k + 1 < seq.t.size(); ++k) {
     const planner::Wrench w = seq.wrench[k];
     x = integrator.integrate(x, seq.t[k], seq.t[k + 1], 0.05,

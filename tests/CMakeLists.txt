@@ -92,6 +92,12 @@ set_tests_properties(cli.pwm.replay PROPERTIES FIXTURES_REQUIRED plan-pwm
 cli_exit(pwm_bad_min_on_time 3 plan reconfiguration-t10 --out ${out}/x --min-on-time 0)
 cli_exit(malformed_json 3 plan ${bad}/malformed.json --out ${out}/x)
 cli_exit(start_inside_obstacle 3 plan ${bad}/start-inside.json --out ${out}/x)
+# The polyhedron model needs a closed mesh obstacle.
+cli_case(polyhedron_open_mesh "polyhedron-open-mesh.json: environment.body: obstacle 'crater' .*is not a closed surface \\(192 boundary edges\\)"
+         validate ${bad}/polyhedron-open-mesh.json)
+cli_exit(polyhedron_open_mesh 3 plan ${bad}/polyhedron-open-mesh.json --out ${out}/x)
+cli_case(polyhedron_unknown_body "environment.body: names no obstacle \\('rock'\\); expected the name of a mesh obstacle \\(the scenario has none\\)"
+         validate ${bad}/polyhedron-unknown-body.json)
 cli_exit(unknown_option 2 plan reconfiguration-t10 --out ${out}/x --bogus)
 
 # Every plannable built-in scenario: plan with a small sample count, then execute the
@@ -99,7 +105,8 @@ cli_exit(unknown_option 2 plan reconfiguration-t10 --out ${out}/x --bogus)
 # that the plan starts there (0.1 deg, 1e-5 rad/s) and the vehicle ends within the goal
 # tolerances (1 cm, 1 mm/s) at the goal rate (1e-4 rad/s; attitude 0.5 deg where given).
 foreach(s reconfiguration-acsz reconfiguration-acsx reconfiguration-t10 reconfiguration-vacco
-        crater-acsz crater-t10 airtable-docking airtable-obstacles)
+        crater-acsz crater-t10 crater-acsz-polyhedron crater-t10-polyhedron airtable-docking
+        airtable-obstacles)
   add_test(NAME cli.builtin.${s}.plan
            COMMAND cubeplan-cli plan ${s} --out ${out}/builtin-${s} --samples 300
                    --iterations 8 --seed 5)
