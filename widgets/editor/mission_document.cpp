@@ -621,8 +621,16 @@ bool MissionDocument::setEnvironmentModel(planner::Environment::Model model) {
   if (scenario_.environment.model == model) {
     return false;
   }
-  return edit(tr("Environment model"), QString(),
-              [&](scene::Scenario& s) { s.environment.model = model; });
+  return edit(tr("Environment model"), QString(), [&](scene::Scenario& s) {
+    s.environment.model = model;
+    if (model != planner::Environment::Model::Polyhedron) {
+      // The polyhedron's fields belong to that model alone (Environment::validate).
+      s.environment.body.clear();
+      s.environment.density = 0.0;
+      s.environment.gm = 0.0;
+      s.environment.spin.setZero();
+    }
+  });
 }
 
 bool MissionDocument::setOrbitRate(double rate) {
