@@ -1,0 +1,119 @@
+// The polyhedron gravity (Werner–Scheeres): one exact field evaluation of a 5120-facet
+// icosphere (the 5 000-facet model) near its surface, the acceleration alone, the
+// cached field the planner uses (warm lattice), and the planner's own sample evaluation
+// (crater-like descent, ACS+Z) in that field against constant gravity.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "../tests/planner/polyhedra.hpp"
+#include "planner/environment.hpp"
+#include "planner/inversion.hpp"
+#include "planner/metrics.hpp"
+#include "planner/polyhedron_gravity.hpp"
+#include "planner/so3.hpp"
+
+namespace cp = cubeplan::planner;
+
+namespace {
+
+const cp::PolyhedronGravity& sphere5120() {
+  static const cubeplan::testing::Polyhedron p = cubeplan::testing::icosphere(4, 100.0);
+  static const cp::PolyhedronGravity g(p.vertices, p.triangles, 2000.0, 0.0, 0.25);
+  return g;
+}
+
+std::vector<Eigen::Vector3d> pointsNearSurface(int n) {
+  std::mt19937_64 rng(1);
+  std::normal_distribution<double> d;
+  std::vector<Eigen::Vector3d> out;
+  for (int k = 0; k < n; ++k) {
+    out.push_back(Eigen::Vector3d(d(rng), d(rng), d(rng)).normalized() * 101.0);
+  }
+  return out;
+}
+
+void BM_PolyhedronField5120Facets(benchmark::State& state) {
+  const cp::PolyhedronGravity& g = sphere5120();
+  const auto points = pointsNearSurface(64);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(g.evaluate(points[k++ % points.size()]));
+  }
+}
+
+void BM_PolyhedronAcceleration5120Facets(benchmark::State& state) {
+  const cp::PolyhedronGravity& g = sphere5120();
+  const auto points = pointsNearSurface(64);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(g.acceleration(points[k++ % points.size()]));
+  }
+}
+
+// The cached field with its Jacobian and Hessians, lattice already filled around a 2 m
+// path (what the flatness map calls per control point).
+void BM_PolyhedronCachedField(benchmark::State& state) {
+  const cp::PolyhedronGravity& g = sphere5120();
+  std::vector<Eigen::Vector3d> points;
+  for (int k = 0; k < 256; ++k) {
+    points.push_back(Eigen::Vector3d(0.0078 * k, 0.003 * k, 101.0 + 0.001 * k));
+  }
+  for (const auto& p : points) {
+    (void)g.smooth(p);
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(g.smooth(points[k++ % points.size()]));
+  }
+}
+
+// One ACS+Z sample evaluation (T = 300 s, h = 0.5 s, m = 4) of a 3 m descent to 0.3 m
+// above the sphere's north pole; arg 0: constant gravity of the same magnitude, arg 1:
+// the polyhedron (warm cache).
+void BM_SampleEvaluationInField(benchmark::State& state) {
+  const bool polyhedron = state.range(0) == 1;
+  auto field = std::shared_ptr<const cp::PolyhedronGravity>(&sphere5120(),
+                                                            [](const cp::PolyhedronGravity*) {});
+  const double g0 = field->acceleration(Eigen::Vector3d(0, 0, 100.3)).norm();
+  const cp::Environment env = polyhedron
+                                  ? cp::Environment::polyhedronGravity(field)
+                                  : cp::Environment::constantGravity(Eigen::Vector3d(0, 0, -g0));
+  cp::BoundaryConditions bc;
+  bc.start.x = Eigen::Vector3d(-2.0, 0.0, 103.0);
+  bc.goalPosition = Eigen::Vector3d(0.0, 0.0, 100.3);
+  cp::GeneratorOptions opt;
+  opt.horizon = 300.0;
+  opt.waypoints = 4;
+  const cp::TrajectoryGenerator gen(cp::Vehicle{}, env, cp::ThrusterLayout::acsPlusZ(), bc, opt);
+  std::mt19937_64 rng(1);
+  std::normal_distribution<double> n;
+  std::vector<Eigen::Matrix3Xd> positions(64);
+  std::vector<std::vector<Eigen::Matrix3d>> attitudes(64);
+  for (int s = 0; s < 64; ++s) {
+    gen.straightLineWaypoints(positions[s], attitudes[s]);
+    for (int i = 0; i < 4; ++i) {
+      positions[s].col(i) += 0.3 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+      attitudes[s][i] =
+          attitudes[s][i] * cp::so3::exp(0.3 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
+    }
+  }
+  cp::Motion motion;
+  cp::SampledTrajectory traj;
+  for (int s = 0; s < 64; ++s) {  // fill the lattice first
+    gen.generate(positions[s], attitudes[s], motion, traj);
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    gen.generate(positions[k % 64], attitudes[k % 64], motion, traj);
+    benchmark::DoNotOptimize(cp::computeMetrics(gen, traj));
+    ++k;
+  }
+}
+
+}  // namespace
+
+BENCHMARK(BM_PolyhedronField5120Facets)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PolyhedronAcceleration5120Facets)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PolyhedronCachedField)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SampleEvaluationInField)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
