@@ -9,6 +9,7 @@
 #include <assimp/Importer.hpp>
 #include <atomic>
 #include <bit>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -20,6 +21,7 @@
 #include <limits>
 #include <random>
 #include <sstream>
+#include <string_view>
 #include <thread>
 #include <unordered_map>
 
@@ -181,6 +183,131 @@ std::string glbContainerProblem(std::span<const std::uint8_t> b) {
   return {};
 }
 
+/// Whether assimp reads `bytes` with its OFF importer: the name ends in ".off" (any case), or
+/// the first token is an OFF keyword ([ST][C][N][4][n]OFF).
+bool looksLikeOff(std::span<const std::uint8_t> b, const std::string& extension) {
+  std::string ext = extension;
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == "off") {
+    return true;
+  }
+  std::size_t at = 0;
+  while (at < b.size() && std::isspace(b[at]) != 0) {
+    ++at;
+  }
+  const std::string_view head(reinterpret_cast<const char*>(b.data()) + at,
+                              std::min<std::size_t>(b.size() - at, 8));
+  const std::size_t off = head.find("OFF");
+  return off != std::string_view::npos &&
+         head.substr(0, off).find_first_not_of("STCN4n") == std::string_view::npos;
+}
+
+/// An OFF file whose header declares more vertices or faces than its bytes can hold, or
+/// more faces than limits.maxFaces (or more vertices than three per allowed face): assimp
+/// 5.2 allocates the declared counts before it reads a single vertex, so a header with
+/// a large count asks for gigabytes. The header is read as assimp's OFF importer reads it
+/// (an optional [ST][C][N][4][n]OFF keyword, the dimension after "n", then the vertex,
+/// face and edge counts as unsigned decimal numbers, '#' comments skipped). Each vertex
+/// and each face is on a line of its own, and a vertex line holds `dimension` numbers,
+/// so at least max(2·dimension, 2) bytes per vertex and 2 per face follow the header.
+/// Returns the problem, or empty when the counts fit (or the header is not one assimp
+/// would read: it then refuses the file itself).
+std::string offHeaderProblem(std::span<const std::uint8_t> b, const MeshLimits& limits) {
+  const char* car = reinterpret_cast<const char*>(b.data());
+  const char* const end = car + b.size();
+  const auto isSpace = [](char c) { return c == ' ' || c == '\t'; };
+  const auto isLineEnd = [](char c) { return c == '\r' || c == '\n' || c == '\0' || c == '\f'; };
+  const auto skipLine = [&] {
+    while (car < end && !isLineEnd(*car)) {
+      ++car;
+    }
+    while (car < end && isLineEnd(*car)) {
+      ++car;
+    }
+  };
+  const auto nextToken = [&] {
+    while (car < end && (isSpace(*car) || isLineEnd(*car))) {
+      ++car;
+    }
+    while (car < end && (*car == '#' || *car == '\n' || *car == '\r')) {
+      skipLine();
+      while (car < end && (isSpace(*car) || isLineEnd(*car))) {
+        ++car;
+      }
+    }
+  };
+  // assimp's strtoul10: decimal digits into an unsigned int (wrapping as it does).
+  const auto number = [&] {
+    std::uint32_t v = 0;
+    while (car < end && *car >= '0' && *car <= '9') {
+      v = v * 10U + static_cast<std::uint32_t>(*car - '0');
+      ++car;
+    }
+    return v;
+  };
+  nextToken();
+  const auto keyword = [&](const char* word) {
+    const std::size_t n = std::strlen(word);
+    if (static_cast<std::size_t>(end - car) > n && std::memcmp(car, word, n) == 0) {
+      car += n;
+      return true;
+    }
+    return false;
+  };
+  (void)keyword("ST");
+  (void)keyword("C");
+  (void)keyword("N");
+  bool homogeneous = keyword("4");
+  const bool hasDimension = keyword("n");
+  std::uint64_t dimension = 3;
+  if (static_cast<std::size_t>(end - car) > 3 && std::memcmp(car, "OFF", 3) == 0) {
+    car += 3;
+    nextToken();
+  } else {
+    homogeneous = false;
+    nextToken();
+    if (car >= end - 1 || *car < '0' || *car > '9') {
+      return {};  // assimp: "OFF: Header is invalid"
+    }
+  }
+  if (hasDimension) {
+    dimension = number();
+    nextToken();
+  }
+  if (dimension > 3) {
+    return {};  // assimp refuses more than 3 coordinates
+  }
+  nextToken();
+  const std::uint64_t vertices = number();
+  nextToken();
+  const std::uint64_t faces = number();
+  nextToken();
+  (void)number();  // edges
+  nextToken();
+  if (vertices == 0 || faces == 0) {
+    return {};  // assimp refuses these itself
+  }
+  const std::string counts = "OFF header declares " + std::to_string(vertices) + " vertices and " +
+                             std::to_string(faces) + " faces";
+  if (faces > limits.maxFaces) {
+    return counts + "; meshes above " + std::to_string(limits.maxFaces) + " faces are refused";
+  }
+  if (vertices > 3 * limits.maxFaces) {
+    return counts + "; more than three vertices per face of the " +
+           std::to_string(limits.maxFaces) + "-face bound are refused";
+  }
+  const std::uint64_t perVertex =
+      std::max<std::uint64_t>(2 * (dimension + (homogeneous ? 1 : 0)), 2);
+  const std::uint64_t needed = perVertex * vertices + 2 * faces - 1;
+  const auto remain = static_cast<std::uint64_t>(end - car);
+  if (needed > remain) {
+    return counts + ", which need at least " + std::to_string(needed) + " bytes; " +
+           std::to_string(remain) + " follow the header";
+  }
+  return {};
+}
+
 /// What importMesh() and importMeshFromMemory() share once assimp has read the scene.
 MeshImport convertScene(const aiScene* scene, const Assimp::Importer& importer,
                         const std::string& path, double scale, const MeshLimits& limits) {
@@ -316,6 +443,23 @@ MeshImport importMesh(const std::string& path, double scale, const MeshLimits& l
       }
     }
   }
+  {
+    // OFF: the header's counts against the file's bytes (see offHeaderProblem).
+    std::ifstream in(path, std::ios::binary);
+    std::array<char, 16> head{};
+    in.read(head.data(), head.size());
+    const auto got = static_cast<std::size_t>(in.gcount());
+    const std::string ext = std::filesystem::path(path).extension().string();
+    if (looksLikeOff(std::span(reinterpret_cast<const std::uint8_t*>(head.data()), got),
+                     ext.empty() ? ext : ext.substr(1))) {
+      in.clear();
+      const std::vector<std::uint8_t> all((std::istreambuf_iterator<char>(in.seekg(0))),
+                                          std::istreambuf_iterator<char>());
+      if (const std::string problem = offHeaderProblem(all, limits); !problem.empty()) {
+        throw MeshError(path, "cannot read mesh: " + problem);
+      }
+    }
+  }
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFile(path, kImportFlags);
   return convertScene(scene, importer, path, scale, limits);
@@ -330,6 +474,11 @@ MeshImport importMeshFromMemory(std::span<const std::uint8_t> bytes, const std::
   }
   if (const std::string problem = glbContainerProblem(bytes); !problem.empty()) {
     throw MeshError(name, "cannot read mesh: " + problem);
+  }
+  if (looksLikeOff(bytes, formatHint)) {
+    if (const std::string problem = offHeaderProblem(bytes, limits); !problem.empty()) {
+      throw MeshError(name, "cannot read mesh: " + problem);
+    }
   }
   Assimp::Importer importer;
   const aiScene* scene =

@@ -290,6 +290,56 @@ TEST(ImportMesh, FilesAboveTheLimitsAreRefused) {
   EXPECT_NO_THROW((void)importMesh(data("bunny.obj")));
 }
 
+namespace {
+
+std::vector<std::uint8_t> bytesOf(const std::string& text) {
+  return {text.begin(), text.end()};
+}
+
+// importMeshFromMemory(text, "off") throws a MeshError containing `fragment`.
+void expectOffRefused(const std::string& text, const std::string& fragment,
+                      const cubeplan::scene::MeshLimits& limits = {}) {
+  try {
+    (void)cubeplan::scene::importMeshFromMemory(bytesOf(text), "off", "upload.off", 1.0, limits);
+    ADD_FAILURE() << "accepted: " << text;
+  } catch (const MeshError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("upload.off: cannot read mesh: ", 0), 0U) << e.what();
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+
+// Found by fuzz_mesh: an OFF header declaring 175 million faces in a 304-byte file made
+// assimp 5.2 allocate 2.8 GB for the faces before reading any. The header's counts are
+// checked against the bytes that follow it (and the face bound), from a file and from
+// memory.
+TEST(ImportMesh, FuzzRegressionOffDeclaredCountsAreChecked) {
+  const std::string path = data("fuzz/off-face-count.off");
+  expectMeshError(path, "cannot read mesh: OFF header declares 315 vertices and 175000000 faces");
+  std::ifstream in(path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  expectOffRefused(text, "175000000 faces; meshes above 10000000 faces are refused");
+  // Within the face bound, but more than the bytes can hold (each vertex line needs at
+  // least 2 bytes per coordinate, each face line 2).
+  expectOffRefused("OFF\n3 1000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+                   "OFF header declares 3 vertices and 1000000 faces, which need at least");
+  expectOffRefused("OFF\n9000000 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "9000000 vertices");
+  // Without the keyword, with comments and a stated dimension, as assimp reads them.
+  expectOffRefused("# a comment\n3 4000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "4000000 faces");
+  expectOffRefused("nOFF 3\n5000000 1 0\n0 0 0\n", "5000000 vertices");
+  // The face bound of the caller's limits applies before assimp reads.
+  cubeplan::scene::MeshLimits limits;
+  limits.maxFaces = 600;
+  expectMeshErrorWith(data("eight.off"), limits, "634 faces; meshes above 600 faces are refused");
+  // Files whose counts fit still import, exactly as many as declared, and the last
+  // line needs no line end.
+  const MeshImport tri = cubeplan::scene::importMeshFromMemory(
+      bytesOf("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2"), "off", "upload.off");
+  EXPECT_EQ(tri.mesh.triangles.size(), 1U);
+  EXPECT_EQ(importMesh(data("eight.off")).mesh.triangles.size(), 634U);
+}
+
 // Found by fuzz_mesh: a binary glTF whose chunk declares 0x02ff0204 bytes in a 374-byte
 // file made assimp 5.2 allocate 2.8 GB before reading. The container is checked first,
 // from a file and from memory.
