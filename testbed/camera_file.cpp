@@ -336,7 +336,79 @@ CameraModel parseCameraFile(std::string text, const std::string& path, CameraFil
 
 namespace {
 
+/// What cannot be a camera file, refused before OpenCV's FileStorage parses it:
+/// - more than kMaxCameraFileBytes (a camera file of either format is about 1 KiB);
+/// - a NUL or another control character than tab, line feed and carriage return (not a
+///   YAML text; OpenCV stops reading at a NUL);
+/// - flow collections ([...], {...}) nested deeper than kMaxCameraFileNesting (a camera
+///   file nests one: `data: [...]`; FileStorage recurses once per level without a
+///   bound, so deep nesting would overflow the stack);
+/// - anything but blank lines and comments after a document end marker ("..." at the
+///   start of a line), or a second "---" document: a camera file is one YAML document,
+///   and OpenCV 4.6's parser loops forever on a second document that starts with '-'.
+constexpr std::size_t kMaxCameraFileBytes = 64 * 1024;
+constexpr int kMaxCameraFileNesting = 8;
+
+void checkCameraText(const std::string& text, const std::string& path) {
+  if (text.size() > kMaxCameraFileBytes)
+    throw CameraFileError(path, "the file is " + std::to_string(text.size()) +
+                                    " bytes; camera files above " +
+                                    std::to_string(kMaxCameraFileBytes) + " bytes are refused");
+  int depth = 0;
+  char quote = 0;
+  std::size_t line = 1;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c == '\n') {
+      ++line;
+      quote = 0;  // OpenCV's strings do not span lines
+      continue;
+    }
+    if (c < 0x20 && c != '\t' && c != '\r')
+      throw CameraFileError(path, "line " + std::to_string(line) + ": control character " +
+                                      std::to_string(c) + ": not a YAML text file");
+    if (quote != 0) {
+      if (c == static_cast<unsigned char>(quote))
+        quote = 0;
+    } else if (c == '"' || c == '\'') {
+      quote = static_cast<char>(c);
+    } else if (c == '#') {
+      while (i + 1 < text.size() && text[i + 1] != '\n')
+        ++i;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxCameraFileNesting)
+        throw CameraFileError(path, "line " + std::to_string(line) + ": collections nested " +
+                                        "deeper than " + std::to_string(kMaxCameraFileNesting) +
+                                        " levels");
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  // One document: "---" starts at most one, and after "..." only blanks and comments.
+  bool content = false, ended = false;
+  int starts = 0;
+  std::istringstream lines(text);
+  std::string l;
+  for (line = 1; std::getline(lines, l); ++line) {
+    const std::size_t first = l.find_first_not_of(" \t\r");
+    if (first == std::string::npos || l[first] == '#')
+      continue;
+    const bool isStart = l.rfind("---", 0) == 0;
+    const bool isEnd = l.rfind("...", 0) == 0;
+    if (ended || (isStart && (content || starts > 0)))
+      throw CameraFileError(path, "line " + std::to_string(line) +
+                                      ": a second YAML document (a camera file holds one)");
+    if (isStart)
+      ++starts;
+    else if (isEnd)
+      ended = true;
+    else if (l[first] != '%')
+      content = true;
+  }
+}
+
 CameraModel parseCameraText(std::string text, const std::string& path, CameraFileFormat* format) {
+  checkCameraText(text, path);
   // OpenCV 4.6 refuses YAML without a "%YAML" directive, which ROS files lack: it is
   // added in memory (so a parse error's line number is two above the file's).
   if (text.rfind("%YAML", 0) != 0)

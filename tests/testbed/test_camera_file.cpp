@@ -272,3 +272,48 @@ TEST(CameraFile, FuzzRegressionBrokenDocumentIsACameraFileError) {
     }
   }
 }
+
+// Found by fuzz_calibration_yaml (-timeout=5): a valid camera file followed by a document
+// end marker and a line starting with '-' made OpenCV 4.6's FileStorage::open loop
+// forever (its parser expects "---" there and does not move on). A camera file is one
+// YAML document: what follows "..." is refused before OpenCV reads the text.
+TEST(CameraFile, FuzzRegressionSecondDocumentIsRefusedBeforeOpenCv) {
+  const std::string path = std::string(CUBEPLAN_TEST_DATA) + "/fuzz/camera-second-document.yml";
+  try {
+    (void)tb::readCameraFile(path);
+    FAIL() << "accepted";
+  } catch (const tb::CameraFileError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ": line 25: a second YAML document (a camera file holds one)");
+  }
+  // The same file with only the end marker, or a comment after it, is one document.
+  std::ifstream in(std::string(CUBEPLAN_TEST_DATA) + "/vpe/camera.yml");
+  const std::string camera((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(tb::parseCameraFile(camera + "...\n# end\n\n", "ok.yml").width, 640);
+  EXPECT_THROW((void)tb::parseCameraFile(camera + "---\nimage_width: 2\n", "two.yml"),
+               tb::CameraFileError);
+}
+
+// What cannot be a camera file is refused by its shape before OpenCV parses it, naming
+// the line: a control character, collections nested deeper than 8, more than 64 KiB.
+TEST(CameraFile, TextThatCannotBeACameraFileIsRefusedBeforeOpenCv) {
+  const auto messageOf = [](const std::string& text) {
+    try {
+      (void)tb::parseCameraFile(text, "c.yml");
+    } catch (const tb::CameraFileError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(messageOf(std::string("image_width: 640\nimage_height: 4\0"
+                                  "80\n",
+                                  31)),
+            "c.yml: line 2: control character 0: not a YAML text file");
+  EXPECT_EQ(messageOf("a: " + std::string(9, '[') + std::string(9, ']') + "\n"),
+            "c.yml: line 1: collections nested deeper than 8 levels");
+  // Brackets inside quoted strings and comments do not count.
+  EXPECT_EQ(messageOf("camera_name: \"" + std::string(9, '[') + "\" # {{{{{{{{{\n").find("nested"),
+            std::string::npos);
+  EXPECT_EQ(messageOf(std::string(64 * 1024 + 1, ' ')),
+            "c.yml: the file is 65537 bytes; camera files above 65536 bytes are refused");
+}
