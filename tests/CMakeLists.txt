@@ -1,5 +1,25 @@
 include(GoogleTest)
 
+# Labels: every test carries its room's label (planner, scene, testbed, cli, gui), and
+# the planner, scene and command-line suites also `sanitize`, the set the sanitize preset
+# builds and runs under AddressSanitizer + UndefinedBehaviorSanitizer
+# (docs/reliability.md). The command-line tests get theirs at the end of this directory,
+# so a cli.* test added anywhere in this file is labelled.
+set(CUBEPLAN_SANITIZE_ROOMS planner scene)
+# ThreadSanitizer (the tsan preset) runs the rooms with threads of their own: the
+# planner's worker pool, the testbed's calibration and camera-view sessions, the ground
+# station and the link; the planner runner's suite adds the label itself.
+set(CUBEPLAN_TSAN_ROOMS planner testbed)
+function(cubeplan_label_cli_tests)
+  get_property(tests DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} PROPERTY TESTS)
+  foreach(t IN LISTS tests)
+    if(t MATCHES "^cli\\.")
+      set_property(TEST ${t} APPEND PROPERTY LABELS cli sanitize)
+    endif()
+  endforeach()
+endfunction()
+cmake_language(DEFER CALL cubeplan_label_cli_tests)
+
 # One test executable per room; every TEST() is registered with ctest.
 function(cubeplan_add_test_room room)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/*.cpp)
@@ -11,7 +31,14 @@ function(cubeplan_add_test_room room)
                         cubeplan_warnings)
   target_compile_definitions(test_${room} PRIVATE
                              CUBEPLAN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-  gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60)
+  set(labels ${room})
+  if(room IN_LIST CUBEPLAN_SANITIZE_ROOMS)
+    list(APPEND labels sanitize)
+  endif()
+  if(room IN_LIST CUBEPLAN_TSAN_ROOMS)
+    list(APPEND labels tsan)
+  endif()
+  gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
 endfunction()
 
 cubeplan_add_test_room(planner cubeplan::planner)
@@ -169,6 +196,7 @@ function(cubeplan_add_qt_test name)
     add_test(NAME gui.${name} COMMAND qt_${name})
     set_tests_properties(gui.${name} PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen")
   endif()
+  set_property(TEST gui.${name} APPEND PROPERTY LABELS gui)
 endfunction()
 
 # Each widgets sub-room registers its suites in tests/widgets/<room>/CMakeLists.txt.
