@@ -305,9 +305,7 @@ TEST(CameraFile, TextThatCannotBeACameraFileIsRefusedBeforeOpenCv) {
     }
     return std::string("accepted");
   };
-  EXPECT_EQ(messageOf(std::string("image_width: 640\nimage_height: 4\0"
-                                  "80\n",
-                                  31)),
+  EXPECT_EQ(messageOf(std::string("image_width: 640\nimage_height: 4") + '\0' + "80\n"),
             "c.yml: line 2: control character 0: not a YAML text file");
   EXPECT_EQ(messageOf("a: " + std::string(9, '[') + std::string(9, ']') + "\n"),
             "c.yml: line 1: collections nested deeper than 8 levels");
