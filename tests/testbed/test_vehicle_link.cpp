@@ -216,7 +216,7 @@ TEST(VehicleServer, SendsStateFromTheMomentAGroundConnectsForEveryVehicle) {
   RecordingPlant plant;
   VehicleServer server(plant);
   auto [ground, vehicle] = makeLoopbackPair();
-  std::jthread serving([&](std::stop_token st) { server.serve(*vehicle, st); });
+  std::jthread serving([&, v = vehicle.get()](std::stop_token st) { server.serve(*v, st); });
   Received r;
   r.pump(*ground, std::chrono::milliseconds(300));  // nothing sent by the ground
   const auto s0 = r.states(0);
@@ -241,7 +241,7 @@ TEST(VehicleServer, KeyedServerActsOnlyOnTaggedFramesAndCountsTheRest) {
   o.key = key;
   VehicleServer server(plant, o);
   auto [ground, vehicle] = makeLoopbackPair();
-  std::jthread serving([&](std::stop_token st) { server.serve(*vehicle, st); });
+  std::jthread serving([&, v = vehicle.get()](std::stop_token st) { server.serve(*v, st); });
   ground->send(encodeMessage(0, 1, 0, Arm{}));         // untagged
   ground->send(encodeMessage(0, 2, 0, Arm{}, {'x'}));  // wrong key
   ground->send(encodeMessage(kAllVehicles, 3, 0, Ping{}, key));
@@ -266,7 +266,7 @@ TEST(VehicleServer, ConnectionDropStopsTheFansAtOnce) {
   RecordingPlant plant;
   VehicleServer server(plant);
   auto [ground, vehicle] = makeLoopbackPair();
-  std::jthread serving([&](std::stop_token st) { server.serve(*vehicle, st); });
+  std::jthread serving([&, v = vehicle.get()](std::stop_token st) { server.serve(*v, st); });
   ground->send(encodeMessage(0, 1, 0, Arm{}));
   ground->send(encodeMessage(0, 2, 0, fans(700)));
   Received r;
