@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "app/calibrate_command.hpp"
+#include "app/error_report.hpp"
 #include "app/fly_command.hpp"
 #include "app/plan_command.hpp"
 #include "app/testbed_run_command.hpp"
@@ -499,17 +500,7 @@ int main(int argc, char** argv) {
     }
     std::fprintf(stderr, "cubeplan-cli: unknown command '%s' (see --help)\n", args[0].c_str());
     return kExitUsage;
-  } catch (const cp::InvalidInput& e) {
-    std::fprintf(stderr, "cubeplan-cli: invalid input: %s\n", e.what());
-    return kExitInvalidInput;
-  } catch (const cubeplan::scene::ScenarioError& e) {
-    std::fprintf(stderr, "cubeplan-cli: invalid scenario: %s\n", e.what());
-    return kExitInvalidInput;
-  } catch (const cubeplan::scene::MeshError& e) {
-    std::fprintf(stderr, "cubeplan-cli: invalid mesh: %s\n", e.what());
-    return kExitInvalidInput;
-  } catch (const cubeplan::scene::FileWriteError& e) {
-    std::fprintf(stderr, "cubeplan-cli: cannot write: %s\n", e.what());
-    return kExitInvalidInput;
+  } catch (const cubeplan::Error& e) {
+    return cubeplan::app::reportError("cubeplan-cli", e);
   }
 }

@@ -31,12 +31,8 @@ int main(int argc, char** argv) {
     out = cubeplan::scene::serializeMeshImport(
         cubeplan::scene::importMesh(path, std::stod(argv[2]), limits));
   } catch (const cubeplan::scene::MeshError& e) {
-    // The message without the "<path>: " the caller's MeshError adds again.
-    std::string m = e.what();
-    if (m.rfind(path + ": ", 0) == 0) {
-      m = m.substr(path.size() + 2);
-    }
-    out = cubeplan::scene::serializeMeshError(m);
+    // The problem without the file: the caller's MeshError names it again.
+    out = cubeplan::scene::serializeMeshError(e.problem());
     code = 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cubeplan-mesh-import: %s\n", e.what());

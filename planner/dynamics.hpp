@@ -15,6 +15,8 @@ struct State {
   Eigen::Vector3d x = Eigen::Vector3d::Zero();
   Eigen::Vector3d v = Eigen::Vector3d::Zero();
   Eigen::Vector3d w = Eigen::Vector3d::Zero();
+
+  bool operator==(const State&) const = default;  ///< exact, member by member
 };
 
 /// Control torque and force, both in body axes.

@@ -38,6 +38,8 @@ struct Environment {
   Eigen::Vector3d torque(const Eigen::Matrix3d& R, const Eigen::Vector3d& inertia) const;
 
   const char* modelName() const;
+
+  bool operator==(const Environment&) const = default;  ///< exact, member by member
 };
 
 }  // namespace cubeplan::planner

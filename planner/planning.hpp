@@ -23,6 +23,8 @@ struct ConeConstraint {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
   double halfAngle = 0.5;
   Eigen::Vector3d sensor = Eigen::Vector3d::UnitX();
+
+  bool operator==(const ConeConstraint&) const = default;
 };
 
 enum class CostModel {

@@ -18,12 +18,16 @@ struct Thruster {
                                                         ///< ThrusterLayout normalises it
   double maxThrust = 0.0;                               ///< N, > 0
   double minThrust = 0.0;  ///< N, 0 ≤ min ≤ max: the smallest non-zero thrust when firing
+
+  bool operator==(const Thruster&) const = default;
 };
 
 /// Three-axis attitude control (reaction wheels): a symmetric torque box and a rate bound.
 struct AttitudeControl {
   double maxTorque = 0.0;  ///< N·m per body axis, > 0
   double maxRate = 0.0;    ///< rad/s, > 0
+
+  bool operator==(const AttitudeControl&) const = default;
 };
 
 /// How a layout can be planned for (paper §III):

@@ -16,6 +16,8 @@ struct Vehicle {
   /// triangle inequality (no rigid body has them).
   void validate(const char* prefix = "vehicle") const;
   Eigen::Matrix3d inertiaMatrix() const { return inertia.asDiagonal(); }
+
+  bool operator==(const Vehicle&) const = default;
 };
 
 }  // namespace cubeplan::planner

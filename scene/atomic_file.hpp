@@ -4,18 +4,16 @@
 #include <string>
 #include <string_view>
 
+#include "planner/errors.hpp"
+
 namespace cubeplan::scene {
 
 /// A file could not be written; the message starts with the target path. The previous
 /// content of the target, if any, is untouched.
-class FileWriteError : public std::runtime_error {
+class FileWriteError : public Error {
  public:
-  FileWriteError(const std::string& path, const std::string& problem)
-      : std::runtime_error(path + ": " + problem), path_(path) {}
-  const std::string& path() const noexcept { return path_; }
-
- private:
-  std::string path_;
+  FileWriteError(const std::string& path, const std::string& problem) : Error(path, "", problem) {}
+  const std::string& path() const noexcept { return file(); }
 };
 
 /// Writes `contents` to `path` atomically: a temporary file in the same directory is

@@ -397,7 +397,7 @@ void writeBinaryStl(const TriangleMesh& mesh, const std::string& path) {
   try {
     writeFileAtomically(path, std::string_view(data.data(), data.size()));
   } catch (const FileWriteError& e) {
-    throw MeshError(path, std::string(e.what()).substr(path.size() + 2));
+    throw MeshError(path, e.problem());
   }
 }
 

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "planner/errors.hpp"
+
 /// Triangle meshes for obstacles: import through assimp, generation, binary STL export.
 namespace cubeplan::scene {
 
@@ -21,14 +23,10 @@ struct TriangleMesh {
 
 /// Thrown when a mesh file cannot be read or written or does not describe a usable
 /// mesh. `what()` starts with the file path: "<path>: <problem>".
-class MeshError : public std::runtime_error {
+class MeshError : public Error {
  public:
-  MeshError(const std::string& path, const std::string& problem)
-      : std::runtime_error(path + ": " + problem), path_(path) {}
-  const std::string& path() const noexcept { return path_; }
-
- private:
-  std::string path_;
+  MeshError(const std::string& path, const std::string& problem) : Error(path, "", problem) {}
+  const std::string& path() const noexcept { return file(); }
 };
 
 /// Edge statistics of a triangle mesh (edges are unordered vertex-index pairs).

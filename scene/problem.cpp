@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
@@ -38,16 +37,7 @@ ScenarioProblem makePlanningProblem(const Scenario& s) {
   p.constraints.keepOut = s.constraints.sunKeepOut;
   p.cost = s.cost.model;
   p.lambda = s.cost.lambda;
-  p.optimizer.samples = s.planner.samples;
-  p.optimizer.eliteFraction = s.planner.eliteFraction;
-  p.optimizer.maxIterations = s.planner.iterations;
-  p.optimizer.klTolerance = s.planner.klTolerance;
-  p.optimizer.smoothing = s.planner.smoothing;
-  p.optimizer.components = s.planner.components;
-  p.optimizer.maxComponents = s.planner.maxComponents;
-  p.optimizer.seed = s.planner.seed;
-  p.optimizer.threads = s.planner.threads;
-  p.optimizer.minElite = std::min(p.optimizer.minElite, p.optimizer.eliteSize());
+  p.optimizer = s.planner.optimizerSettings();
   if (p.freeHorizon) {
     // The range's own rules are checked on load; whether it holds a whole number of
     // control steps is the planner's: report it with the file, as a scenario error.
@@ -55,8 +45,7 @@ ScenarioProblem makePlanningProblem(const Scenario& s) {
       p.validate();
     } catch (const planner::InvalidInput& e) {
       if (e.field().rfind("horizon.", 0) == 0) {
-        throw ScenarioError(s.sourcePath, e.field(),
-                            std::string(e.what()).substr(e.field().size() + 2));
+        throw ScenarioError(s.sourcePath, e.field(), e.problem());
       }
       throw;
     }
@@ -125,29 +114,32 @@ std::vector<ScenarioError> startGoalProblems(const Scenario& s, const ScenarioPr
 
 namespace {
 
-nlohmann::ordered_json sceneJson(Scenario s) {
+// The part of a scenario a plan depends on: everything but the name, description, source
+// path and optimizer settings, meshes by their resolved path.
+Scenario scenePart(Scenario s) {
+  s.version = 0;
+  s.name.clear();
+  s.description.clear();
+  s.sourcePath.clear();
+  s.planner = PlannerSpec{};
   for (ObstacleSpec& o : s.obstacles) {
     o.mesh = o.meshResolved;
   }
-  const nlohmann::ordered_json all = toJsonValue(s);
-  nlohmann::ordered_json out;
-  for (const char* key :
-       {"vehicle", "environment", "obstacles", "start", "goal", "horizon", "constraints", "cost"}) {
-    if (all.contains(key)) {
-      out[key] = all[key];
-    }
-  }
-  return out;
+  return s;
 }
 
 }  // namespace
 
 bool sameScene(const Scenario& a, const Scenario& b) {
-  try {
-    return sceneJson(a) == sceneJson(b);
-  } catch (const planner::InvalidInput&) {
-    return false;  // a non-finite number: not a scene a plan was made for
+  Scenario x = scenePart(a);
+  const Scenario y = scenePart(b);
+  // The start attitude: the file holds a quaternion, the scene a matrix (see
+  // kStartAttitudeTolerance). NaN compares unequal.
+  if (!((x.start.R - y.start.R).cwiseAbs().maxCoeff() <= kStartAttitudeTolerance)) {
+    return false;
   }
+  x.start.R = y.start.R;
+  return x == y;
 }
 
 void checkStartAndGoal(const Scenario& s, const ScenarioProblem& sp) {

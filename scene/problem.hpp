@@ -39,9 +39,19 @@ ScenarioProblem makePlanningProblem(const Scenario& scenario);
 /// makePlanningProblem(scenario).
 std::vector<ScenarioError> startGoalProblems(const Scenario& scenario, const ScenarioProblem& sp);
 
+/// How far apart two start attitudes may be, per rotation-matrix entry, and still be the
+/// same scene. The file stores the start attitude as a quaternion and the scenario as a
+/// rotation matrix: a quaternion that is not unit to full precision is normalised on
+/// reading, and the quaternion written back from its matrix reads back up to 8 ulp
+/// (1.8e-15) away (measured over 3·10⁶ random quaternions); 1e-14 (a rotation of about
+/// 1e-14 rad) leaves room for that and nothing a plan could notice.
+inline constexpr double kStartAttitudeTolerance = 1e-14;
+
 /// True when a plan made for `a` is a plan for `b`: the scene (vehicle, environment,
-/// obstacles with their resolved mesh paths, start, goal, horizon, constraints, cost) is
-/// the same. Name, description, source path and the optimizer's settings do not count.
+/// obstacles with their resolved mesh paths, start, goal, horizon, constraints, cost, air
+/// table) is the same: operator== on everything but the name, description, source path
+/// and the optimizer's settings, the start attitude within kStartAttitudeTolerance. So
+/// parseScenario(toJson(s)) is the same scene as s.
 bool sameScene(const Scenario& a, const Scenario& b);
 
 /// Throws the first of startGoalProblems(scenario, sp), if any.

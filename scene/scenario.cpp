@@ -1,11 +1,13 @@
 #include "scene/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "planner/cross_entropy.hpp"
 #include "planner/errors.hpp"
 #include "scene/collision_world.hpp"
 #include "scene/mesh.hpp"
@@ -77,6 +79,21 @@ planner::ThrusterLayout VehicleSpec::layout() const {
                          "\" (expected acs+z, acs-x, vacco, t10, airtable or custom)");
 }
 
+planner::CrossEntropySettings PlannerSpec::optimizerSettings() const {
+  planner::CrossEntropySettings ce;
+  ce.samples = samples;
+  ce.eliteFraction = eliteFraction;
+  ce.maxIterations = iterations;
+  ce.klTolerance = klTolerance;
+  ce.smoothing = smoothing;
+  ce.components = components;
+  ce.maxComponents = maxComponents;
+  ce.seed = seed;
+  ce.threads = threads;
+  ce.minElite = std::min(ce.minElite, ce.eliteSize());
+  return ce;
+}
+
 // ---------------------------------------------------------------------------------------
 // ScenarioError
 
@@ -93,17 +110,13 @@ std::string composeMessage(const std::string& file, const std::string& field,
 
 ScenarioError::ScenarioError(const std::string& file, const std::string& field,
                              const std::string& problem)
-    : std::runtime_error(composeMessage(file, field, problem)),
-      file_(file),
-      field_(field),
-      problem_(problem) {}
+    : Error(composeMessage(file, field, problem), file, field, problem) {}
 
 ScenarioError::ScenarioError(const std::string& file, int line, int column,
                              const std::string& problem)
-    : std::runtime_error((file.empty() ? std::string("<scenario>") : file) + ":" +
-                         std::to_string(line) + ":" + std::to_string(column) + ": " + problem),
-      file_(file),
-      problem_(problem),
+    : Error((file.empty() ? std::string("<scenario>") : file) + ":" + std::to_string(line) + ":" +
+                std::to_string(column) + ": " + problem,
+            file, "", problem),
       line_(line),
       column_(column) {}
 
@@ -146,10 +159,7 @@ fs::path resolvePath(const fs::path& base, const std::string& p) {
 [[noreturn]] void rethrow(const Context& c, const InvalidInput& e, const std::string& prefix,
                           const std::map<std::string, std::string>& rename) {
   std::string field = e.field();
-  std::string problem = e.what();
-  if (problem.rfind(field + ": ", 0) == 0) {
-    problem = problem.substr(field.size() + 2);
-  }
+  const std::string& problem = e.problem();
   if (const auto it = rename.find(field); it != rename.end()) {
     field = it->second;
   } else if (!prefix.empty()) {

@@ -12,9 +12,24 @@
 
 #include "planner/dynamics.hpp"
 #include "planner/environment.hpp"
+#include "planner/errors.hpp"
 #include "planner/planning.hpp"
 #include "planner/thrusters.hpp"
 #include "planner/vehicle.hpp"
+
+namespace cubeplan::planner {
+struct CrossEntropySettings;
+}
+
+namespace Eigen {
+/// Equality of two quaternions for the scenario types' operator== (Eigen defines none):
+/// the coefficients, exactly. q and −q are the same rotation but not equal here: a scene
+/// whose orientation is written with the opposite sign is another value of the file
+/// (the conservative answer for "did the scene change": at worst a plan is marked stale).
+inline bool operator==(const Quaterniond& a, const Quaterniond& b) {
+  return a.coeffs() == b.coeffs();
+}
+}  // namespace Eigen
 
 /// Scenario files: a versioned JSON description of one planning problem (vehicle,
 /// environment, obstacles, start, goal, horizon, constraints, cost, planner settings).
@@ -43,6 +58,8 @@ struct ObstacleSpec {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< obstacle origin, frame, m
   /// Obstacle axes → frame axes, unit. File: [qw, qx, qy, qz], normalised on load.
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+
+  bool operator==(const ObstacleSpec&) const = default;
 };
 
 /// "box", "sphere", "mesh".
@@ -61,6 +78,8 @@ struct VehicleSpec {
   /// The preset, or ThrusterLayout("custom", custom, customAcs, customMaxRate). Throws
   /// planner::InvalidInput for an unknown preset name or an invalid custom layout.
   planner::ThrusterLayout layout() const;
+
+  bool operator==(const VehicleSpec&) const = default;
 };
 
 /// The thruster preset names accepted in "vehicle.thrusters" (without "custom").
@@ -74,6 +93,8 @@ struct GoalSpec {
   Eigen::Vector3d angularVelocity = Eigen::Vector3d::Zero();  ///< rad/s, body
   double positionTolerance = 0.01;                            ///< m, > 0
   double velocityTolerance = 0.001;                           ///< m/s, > 0
+
+  bool operator==(const GoalSpec&) const = default;
 };
 
 struct HorizonSpec {
@@ -81,6 +102,8 @@ struct HorizonSpec {
   double duration = 300;  ///< s: fixed T, or the initial guess of a free horizon
   double min = 0;         ///< s, free horizon only: 0 ≤ min ≤ duration ≤ max
   double max = 0;         ///< s, free horizon only, > 0
+
+  bool operator==(const HorizonSpec&) const = default;
 };
 
 /// A cone: frame axis c (unit), half-angle β (rad; file: degrees), body sensor axis e_c
@@ -95,6 +118,8 @@ struct ConstraintSpec {
   std::optional<ConeSpec> fieldOfView;
   /// Keep the sensor out of the cone around the sun direction: cᵀ R e_c ≤ cos β.
   std::optional<ConeSpec> sunKeepOut;
+
+  bool operator==(const ConstraintSpec&) const = default;
 };
 
 using CostModel = planner::CostModel;  ///< the engine's own cost models
@@ -104,6 +129,8 @@ const char* toString(CostModel model);
 struct CostSpec {
   CostModel model = CostModel::ThrustTorque;
   double lambda = 1.0;  ///< time_fuel weight, > 0
+
+  bool operator==(const CostSpec&) const = default;
 };
 
 struct PlannerSpec {
@@ -118,6 +145,14 @@ struct PlannerSpec {
   std::uint64_t seed = 1;      ///< any value
   int threads = 0;             ///< 0 = all cores, ≤ 1024
   double controlStep = 0.5;    ///< h, s, > 0 and ≤ the horizon
+
+  /// The optimizer's settings: the one mapping from the scenario's names to the engine's
+  /// (iterations → maxIterations; minElite, not a scenario setting, is the engine's
+  /// default capped at the elite size ⌈ρN⌉). waypoints and controlStep are the
+  /// generator's (planner::GeneratorOptions), not in it.
+  planner::CrossEntropySettings optimizerSettings() const;
+
+  bool operator==(const PlannerSpec&) const = default;
 };
 
 /// The air table (planar mode, planner/planar.hpp): present → the scenario is planned in the
@@ -131,6 +166,8 @@ struct AirTableSpec {
   std::string dockTarget;   ///< name of the obstacle the vehicle docks with (empty: none)
   /// With a dock target: bound on the contact speed ‖goal.velocity‖, m/s (> 0).
   double maxContactSpeed = 0.005;
+
+  bool operator==(const AirTableSpec&) const = default;
 };
 
 struct Scenario {
@@ -150,7 +187,32 @@ struct Scenario {
   /// Where it was read from (loadScenario: the absolute path; parseScenario: the source
   /// name). Not written to files.
   std::string sourcePath;
+
+  /// Every field, exactly (quaternions by coefficients, see Eigen::operator== above).
+  /// sameScene (scene/problem.hpp) asks the narrower question whether a plan still fits.
+  bool operator==(const Scenario&) const = default;
 };
+
+/// One thing wrong with a scenario: the field path as a file spells it (e.g.
+/// "obstacles[2].radius", "planner.samples") and what is wrong, saying what was expected.
+struct ValidationIssue {
+  std::string field;
+  std::string problem;
+
+  bool operator==(const ValidationIssue&) const = default;
+};
+
+/// Every rule of the scenario format that is about values (ranges, names, mesh files that
+/// exist, cross-field rules such as horizon.min ≤ horizon.max, the engine's own checks of
+/// the vehicle, layout, environment, optimizer, boundary conditions and air table), on a
+/// scenario in memory: read from a file, edited in the desktop app or built in code. Empty
+/// when the scenario is valid, i.e. when toJson(s) would load back. The reader runs it
+/// after reading (its own errors are the JSON syntax and the types of the values); the
+/// editor's document and the planner runner run it on edited scenes.
+std::vector<ValidationIssue> validate(const Scenario& scenario);
+
+/// Throws ScenarioError(file, field, problem) for the first of validate(scenario).
+void throwIfInvalid(const Scenario& scenario, const std::string& file);
 
 struct LoadResult {
   Scenario scenario;
@@ -164,22 +226,16 @@ struct LoadResult {
 /// "obstacles[2].size[1]", "vehicle.custom_layout.thrusters[0].direction",
 /// "planner.samples". JSON syntax errors read "<file>:<line>:<column>: invalid JSON: …"
 /// (field() empty). I/O errors and file-level problems have an empty field().
-class ScenarioError : public std::runtime_error {
+class ScenarioError : public Error {
  public:
   ScenarioError(const std::string& file, const std::string& field, const std::string& problem);
   /// A JSON syntax error at a 1-based line and column.
   ScenarioError(const std::string& file, int line, int column, const std::string& problem);
 
-  const std::string& file() const noexcept { return file_; }
-  const std::string& field() const noexcept { return field_; }
-  const std::string& problem() const noexcept { return problem_; }
   int line() const noexcept { return line_; }      ///< 0 unless a syntax error
   int column() const noexcept { return column_; }  ///< 0 unless a syntax error
 
  private:
-  std::string file_;
-  std::string field_;
-  std::string problem_;
   int line_ = 0;
   int column_ = 0;
 };

@@ -9,10 +9,7 @@
 #include <set>
 #include <sstream>
 
-#include "planner/cross_entropy.hpp"
 #include "planner/errors.hpp"
-#include "planner/inversion.hpp"
-#include "planner/planar.hpp"
 #include "planner/spline.hpp"
 #include "scene/scenario.hpp"
 #include "scene/scenario_detail.hpp"
@@ -508,17 +505,7 @@ VehicleSpec readVehicle(Context& c, const json& j) {
     v.body.size = readPositiveVector(c, *s, o.at("size"), "[dx, dy, dz] in m", "m");
   }
   o.finish();
-  try {
-    v.body.validate("vehicle");
-  } catch (const InvalidInput& e) {
-    rethrow(c, e, "");
-  }
-  try {
-    (void)v.layout();
-  } catch (const InvalidInput& e) {
-    rethrow(c, e, "vehicle.custom_layout");
-  }
-  return v;
+  return v;  // the values' rules: scene::validate
 }
 
 planner::Environment readEnvironment(Context& c, const json& j) {
@@ -768,24 +755,7 @@ PlannerSpec readPlanner(Context& c, const json& j) {
   p.threads = o.integer("threads", p.threads);
   p.controlStep = o.positive("control_step", p.controlStep, " (s)");
   o.finish();
-
-  planner::CrossEntropySettings ce;
-  ce.samples = p.samples;
-  ce.eliteFraction = p.eliteFraction;
-  ce.maxIterations = p.iterations;
-  ce.klTolerance = p.klTolerance;
-  ce.smoothing = p.smoothing;
-  ce.components = p.components;
-  ce.maxComponents = p.maxComponents;
-  ce.minElite = 1;  // not a scenario setting
-  ce.seed = p.seed;
-  ce.threads = p.threads;
-  try {
-    ce.validate();
-  } catch (const InvalidInput& e) {
-    rethrow(c, e, "", {{"planner.max_iterations", "planner.iterations"}});
-  }
-  return p;
+  return p;  // the values' rules: scene::validate
 }
 
 Eigen::Vector2d readPair(const Context& c, const json& v, const std::string& path,
@@ -813,67 +783,6 @@ AirTableSpec readAirTable(Context& c, const json& j) {
   a.maxContactSpeed = o.positive("max_contact_speed", a.maxContactSpeed, " (m/s)");
   o.finish();
   return a;
-}
-
-// Planar mode: the obstacles must have a footprint, start and goal must lie on the table,
-// be planar, and the layout must control x, y and θ.
-void checkAirTable(const Context& c, const Scenario& s) {
-  const AirTableSpec& a = *s.airTable;
-  bool dockFound = a.dockTarget.empty();
-  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
-    const ObstacleSpec& o = s.obstacles[i];
-    if (o.shape == ObstacleSpec::Shape::Mesh) {
-      fail(c, index("obstacles", i) + ".shape",
-           "the air table takes spheres (pucks) and boxes (footprints), found a mesh");
-    }
-    if (o.shape == ObstacleSpec::Shape::Box &&
-        std::abs(o.orientation.normalized().toRotationMatrix()(2, 2) - 1.0) > 1e-9) {
-      fail(c, index("obstacles", i) + ".orientation",
-           "on the air table a box may only be turned about z");
-    }
-    dockFound = dockFound || o.name == a.dockTarget;
-  }
-  if (!dockFound) {
-    fail(c, "air_table.dock_target", "no obstacle is named " + jsonQuoted(a.dockTarget));
-  }
-  const Eigen::Vector2d lo = a.center - 0.5 * a.size, hi = a.center + 0.5 * a.size;
-  auto onTable = [&](const Vector3d& x, const char* field) {
-    if (x.x() - a.puckRadius < lo.x() || x.x() + a.puckRadius > hi.x() ||
-        x.y() - a.puckRadius < lo.y() || x.y() + a.puckRadius > hi.y()) {
-      std::ostringstream m;
-      m << "outside the air table: the puck (radius " << a.puckRadius << " m) at (" << x.x() << ", "
-        << x.y() << ") must lie within x ∈ [" << lo.x() << ", " << hi.x() << "], y ∈ [" << lo.y()
-        << ", " << hi.y() << "] m";
-      fail(c, field, m.str());
-    }
-  };
-  onTable(s.start.x, "start.position");
-  onTable(s.goal.position, "goal.position");
-  if (!a.dockTarget.empty() && s.goal.velocity.norm() > a.maxContactSpeed) {
-    std::ostringstream m;
-    m << "the contact speed " << s.goal.velocity.norm()
-      << " m/s exceeds air_table.max_contact_speed = " << a.maxContactSpeed << " m/s";
-    fail(c, "goal.velocity", m.str());
-  }
-  try {
-    planner::PlanningProblem p;
-    p.layout = s.vehicle.layout();
-    p.environment = s.environment;
-    p.boundary.start = s.start;
-    p.boundary.goalPosition = s.goal.position;
-    p.boundary.goalVelocity = s.goal.velocity;
-    p.boundary.goalRate = s.goal.angularVelocity;
-    p.goalAttitudeFree = !s.goal.orientation.has_value();
-    if (s.goal.orientation) {
-      p.boundary.goalAttitude = s.goal.orientation->normalized().toRotationMatrix();
-    }
-    if (s.horizon.free) {
-      p.freeHorizon = planner::HorizonRange{s.horizon.min, s.horizon.max};
-    }
-    planner::validatePlanar(p);
-  } catch (const InvalidInput& e) {
-    rethrow(c, e, "");
-  }
 }
 
 Scenario readScenario(Context& c, const json& root, const std::string& defaultName) {
@@ -943,34 +852,10 @@ Scenario readScenario(Context& c, const json& root, const std::string& defaultNa
   }
   top.finish();
 
-  // Cross-field checks, with the planner's own messages.
-  try {
-    planner::BoundaryConditions bc;
-    bc.start = s.start;
-    bc.goalPosition = s.goal.position;
-    bc.goalVelocity = s.goal.velocity;
-    if (s.goal.orientation) {
-      bc.goalAttitude = s.goal.orientation->toRotationMatrix();
-    }
-    bc.goalRate = s.goal.angularVelocity;
-    bc.validate();
-  } catch (const InvalidInput& e) {
-    rethrow(c, e, "");
-  }
-  try {
-    planner::GeneratorOptions g;
-    g.horizon = s.horizon.free && s.horizon.min > 0.0 ? s.horizon.min : s.horizon.duration;
-    g.waypoints = s.planner.waypoints;
-    g.controlStep = s.planner.controlStep;
-    g.validate();
-  } catch (const InvalidInput& e) {
-    rethrow(c, e, "",
-            {{"horizon", s.horizon.free ? "horizon.min" : "horizon.duration"},
-             {"waypoints", "planner.waypoints"},
-             {"control_step", "planner.control_step"}});
-  }
-  if (s.airTable) {
-    checkAirTable(c, s);
+  // Every rule about the values, alone and together: the first issue, with the file.
+  const std::vector<ValidationIssue> issues = validate(s);
+  if (!issues.empty()) {
+    fail(c, issues.front().field, issues.front().problem);
   }
   return s;
 }

@@ -306,13 +306,13 @@ void saveScenario(const Scenario& scenario, const std::string& path) {
   try {
     pretty(toJsonValue(scenario, abs.lexically_normal().parent_path().string()), 0, text);
   } catch (const InvalidInput& e) {
-    throw ScenarioError(path, e.field(), std::string(e.what()).substr(e.field().size() + 2));
+    throw ScenarioError(path, e.field(), e.problem());
   }
   text += "\n";
   try {
     writeFileAtomically(path, text);
   } catch (const FileWriteError& e) {
-    throw ScenarioError(path, "", std::string(e.what()).substr(path.size() + 2));
+    throw ScenarioError(path, "", e.problem());
   }
 }
 

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "planner/errors.hpp"
 #include "testbed/camera.hpp"
 
 /// Camera files: the calibration writes a CameraModel in two formats, and every consumer
@@ -25,14 +26,10 @@ namespace cubeplan::testbed {
 
 /// A camera file could not be read or written. what() starts with the file's path and
 /// names the offending field, e.g. "cam.yml: camera_matrix: fx must be positive".
-class CameraFileError : public std::runtime_error {
+class CameraFileError : public Error {
  public:
-  CameraFileError(const std::string& path, const std::string& problem)
-      : std::runtime_error(path + ": " + problem), path_(path) {}
-  const std::string& path() const noexcept { return path_; }
-
- private:
-  std::string path_;
+  CameraFileError(const std::string& path, const std::string& problem) : Error(path, "", problem) {}
+  const std::string& path() const noexcept { return file(); }
 };
 
 /// What a calibration adds to the OpenCV file beyond the camera itself (all optional:

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include "planner/errors.hpp"
 
 /// The LED patterns the visual pose estimation looks for: one per vehicle, LED positions
 /// in the vehicle's body frame (metres). The file format (version 1):
@@ -25,18 +26,10 @@ struct LedVehicle {
 /// A refused pattern file. what() reads "<file>: <field>: <problem>" with the field
 /// written like "vehicles[1].leds[3][2]"; JSON syntax errors read
 /// "<file>:<line>:<column>: invalid JSON: …" (field() empty).
-class LedPatternError : public std::runtime_error {
+class LedPatternError : public Error {
  public:
   LedPatternError(const std::string& file, const std::string& field, const std::string& problem)
-      : std::runtime_error(file + (field.empty() ? "" : ": " + field) + ": " + problem),
-        file_(file),
-        field_(field) {}
-  const std::string& file() const noexcept { return file_; }
-  const std::string& field() const noexcept { return field_; }
-
- private:
-  std::string file_;
-  std::string field_;
+      : Error(file, field, problem) {}
 };
 
 /// The tolerance of the geometric checks, as a fraction of a pattern's diameter (the

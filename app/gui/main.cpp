@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "app/error_report.hpp"
 #include "app/gui/main_window.hpp"
 #include "app/plan_command.hpp"
 #include "planner/errors.hpp"
@@ -151,16 +152,9 @@ bool parse(const std::vector<std::string>& args, Options& o, bool allowUnknown) 
 int planHeadless(const PlanOptions& options) {
   try {
     return runPlan(options);
-  } catch (const cubeplan::planner::InvalidInput& e) {
-    std::fprintf(stderr, "cubeplan: invalid input: %s\n", e.what());
-  } catch (const cubeplan::scene::ScenarioError& e) {
-    std::fprintf(stderr, "cubeplan: invalid scenario: %s\n", e.what());
-  } catch (const cubeplan::scene::MeshError& e) {
-    std::fprintf(stderr, "cubeplan: invalid mesh: %s\n", e.what());
-  } catch (const cubeplan::scene::FileWriteError& e) {
-    std::fprintf(stderr, "cubeplan: cannot write: %s\n", e.what());
+  } catch (const cubeplan::Error& e) {
+    return cubeplan::app::reportError("cubeplan", e);
   }
-  return kExitInvalidInput;
 }
 
 bool hasDisplay() {

@@ -29,17 +29,6 @@ bool positive(double x) {
   return std::isfinite(x) && x > 0.0;
 }
 
-bool sameQuaternion(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
-  return a.coeffs() == b.coeffs();
-}
-
-bool sameCone(const std::optional<scene::ConeSpec>& a, const std::optional<scene::ConeSpec>& b) {
-  if (a.has_value() != b.has_value()) {
-    return false;
-  }
-  return !a || (a->axis == b->axis && a->halfAngle == b->halfAngle && a->sensor == b->sensor);
-}
-
 bool validCone(const scene::ConeSpec& c) {
   return finite(c.axis) && c.axis.norm() > 0.0 && finite(c.sensor) && c.sensor.norm() > 0.0 &&
          std::isfinite(c.halfAngle) && c.halfAngle > 0.0 && c.halfAngle < std::numbers::pi;
@@ -49,18 +38,6 @@ scene::ConeSpec normalizedCone(scene::ConeSpec c) {
   c.axis.normalize();
   c.sensor.normalize();
   return c;
-}
-
-bool samePlanner(const scene::PlannerSpec& a, const scene::PlannerSpec& b) {
-  return a.waypoints == b.waypoints && a.samples == b.samples &&
-         a.eliteFraction == b.eliteFraction && a.iterations == b.iterations &&
-         a.klTolerance == b.klTolerance && a.smoothing == b.smoothing &&
-         a.components == b.components && a.maxComponents == b.maxComponents && a.seed == b.seed &&
-         a.threads == b.threads && a.controlStep == b.controlStep;
-}
-
-bool sameHorizon(const scene::HorizonSpec& a, const scene::HorizonSpec& b) {
-  return a.free == b.free && a.duration == b.duration && a.min == b.min && a.max == b.max;
 }
 
 QString obstacleKey(int index, const char* field) {
@@ -206,17 +183,13 @@ void MissionDocument::reset(const scene::Scenario& scenario, const QString& path
 }
 
 QString MissionDocument::problem() const {
-  try {
-    // Relative to "/", every relative mesh path is written as its resolved absolute path,
-    // so the check does not depend on where the file will be.
-    const std::string text = scene::toJsonValue(scenario_, "/").dump();
-    scene::parseScenario(text, displayName().toStdString(), "/");
-  } catch (const scene::ScenarioError& e) {
-    return QString::fromStdString(e.field().empty() ? e.problem() : e.field() + ": " + e.problem());
-  } catch (const planner::InvalidInput& e) {
-    return QString::fromStdString(e.what());
+  const std::vector<scene::ValidationIssue> issues = scene::validate(scenario_);
+  if (issues.empty()) {
+    return {};
   }
-  return {};
+  const scene::ValidationIssue& first = issues.front();
+  return QString::fromStdString(first.field.empty() ? first.problem
+                                                    : first.field + ": " + first.problem);
 }
 
 void MissionDocument::save() {
@@ -346,7 +319,7 @@ bool MissionDocument::setObstacleOrientation(int index, const Eigen::Quaterniond
     return false;
   }
   const Eigen::Quaterniond q = orientation.normalized();
-  if (sameQuaternion(scenario_.obstacles[index].orientation, q)) {
+  if (scenario_.obstacles[index].orientation == q) {
     return false;
   }
   return edit(tr("Rotate %1").arg(QString::fromStdString(scenario_.obstacles[index].name)),
@@ -521,7 +494,7 @@ bool MissionDocument::setGoalOrientation(const std::optional<Eigen::Quaterniond>
     q = orientation->normalized();
   }
   const auto& current = scenario_.goal.orientation;
-  if (q.has_value() == current.has_value() && (!q || sameQuaternion(*q, *current))) {
+  if (q == current) {
     return false;
   }
   return edit(q ? tr("Rotate goal") : tr("Free goal attitude"), "goal/orientation",
@@ -675,7 +648,7 @@ bool MissionDocument::setFieldOfView(const std::optional<scene::ConeSpec>& cone)
   }
   const std::optional<scene::ConeSpec> c =
       cone ? std::optional<scene::ConeSpec>(normalizedCone(*cone)) : std::nullopt;
-  if (sameCone(c, scenario_.constraints.fieldOfView)) {
+  if (c == scenario_.constraints.fieldOfView) {
     return false;
   }
   return edit(tr("Field-of-view cone"), "constraints/field_of_view",
@@ -688,7 +661,7 @@ bool MissionDocument::setSunKeepOut(const std::optional<scene::ConeSpec>& cone) 
   }
   const std::optional<scene::ConeSpec> c =
       cone ? std::optional<scene::ConeSpec>(normalizedCone(*cone)) : std::nullopt;
-  if (sameCone(c, scenario_.constraints.sunKeepOut)) {
+  if (c == scenario_.constraints.sunKeepOut) {
     return false;
   }
   return edit(tr("Sun keep-out cone"), "constraints/sun_keep_out",
@@ -712,7 +685,7 @@ bool MissionDocument::setCostLambda(double lambda) {
 
 bool MissionDocument::setPlannerSettings(const scene::PlannerSpec& planner,
                                          const scene::HorizonSpec& horizon) {
-  if (samePlanner(planner, scenario_.planner) && sameHorizon(horizon, scenario_.horizon)) {
+  if (planner == scenario_.planner && horizon == scenario_.horizon) {
     return false;
   }
   return edit(tr("Planner settings"), "planner", [&](scene::Scenario& s) {

@@ -19,9 +19,11 @@ namespace cubeplan::widgets {
 
 /// A document operation (open, save, import) that failed. what() says what went wrong and
 /// names the file and field; the document is unchanged.
-class DocumentError : public std::runtime_error {
+class DocumentError : public Error {
  public:
-  using std::runtime_error::runtime_error;
+  /// The whole message as problem(); file() and field() are empty (the message names
+  /// them when it is about a file).
+  explicit DocumentError(const std::string& message) : Error({}, {}, message) {}
 };
 
 /// The mission being edited: a scene::Scenario, its undo stack, the file it belongs to and
@@ -75,8 +77,8 @@ class MissionDocument : public QObject {
   /// (may be empty); `modified` marks it as unsaved.
   void reset(const scene::Scenario& scenario, const QString& path, bool modified);
 
-  /// Empty when the scenario is valid as a file (it loads back), else the loader's
-  /// message "<field>: <problem>" saying what to change.
+  /// Empty when the scenario is valid as a file (it loads back), else the first issue of
+  /// scene::validate as "<field>: <problem>", saying what to change.
   QString problem() const;
 
   // ---- selection ------------------------------------------------------------------------

@@ -3,9 +3,7 @@
 #include <QMetaObject>
 #include <chrono>
 #include <exception>
-#include <filesystem>
 #include <mutex>
-#include <nlohmann/json.hpp>
 #include <utility>
 
 #include "planner/errors.hpp"
@@ -17,18 +15,8 @@ namespace cubeplan::widgets {
 
 namespace {
 
-/// Checks the snapshot with the file format's rules (toJsonValue + parseScenario), so an
-/// edited scene is refused with the same field paths a file would be, before planning.
-void validateAsFile(const scene::Scenario& s) {
-  namespace fs = std::filesystem;
-  const std::string base = s.sourcePath.empty() ? fs::current_path().string()
-                                                : fs::path(s.sourcePath).parent_path().string();
-  const std::string name = s.name.empty() ? std::string("scenario") : s.name;
-  scene::parseScenario(scene::toJsonValue(s, base).dump(), name, base);
-}
-
 /// "field: problem" for the user: the scene is in memory, its file name is not the point.
-QString messageOf(const scene::ScenarioError& e) {
+QString messageOf(const Error& e) {
   if (e.field().empty()) {
     return QString::fromStdString(e.what());
   }
@@ -117,7 +105,8 @@ bool PlannerRunner::start(const scene::Scenario& scenario) {
     std::shared_ptr<const PlanResult> result;
     QString error;
     try {
-      validateAsFile(*snapshot);
+      // The file format's rules (scene::validate), with the field paths a file would get.
+      scene::throwIfInvalid(*snapshot, snapshot->name.empty() ? "scenario" : snapshot->name);
       scene::ScenarioProblem sp = scene::makePlanningProblem(*snapshot);
       scene::checkStartAndGoal(*snapshot, sp);  // names the obstacle and the depth
       const planner::PlanningProblem& problem = sp.problem;
@@ -154,12 +143,8 @@ bool PlannerRunner::start(const scene::Scenario& scenario) {
       }
       result = std::make_shared<const PlanResult>(PlanResult{
           *snapshot, std::move(plan), problem.layout, sp.warnings, seconds, std::move(colliding)});
-    } catch (const scene::ScenarioError& e) {
+    } catch (const Error& e) {
       error = messageOf(e);
-    } catch (const planner::InvalidInput& e) {
-      error = QString::fromStdString(e.what());
-    } catch (const scene::MeshError& e) {
-      error = QString::fromStdString(e.what());
     } catch (const std::exception& e) {
       error = QStringLiteral("planning failed: %1").arg(QString::fromStdString(e.what()));
     }

@@ -338,7 +338,8 @@ void TestEditor::untitledSaveIsRefused() {
   QTemporaryDir dir;
   QVERIFY(doc.setStartVelocity({0.01, 0, 0}));
   QVERIFY(doc.setGoalPosition(doc.scenario().start.x));  // goal at the start, moving: invalid
-  QVERIFY(!doc.problem().isEmpty());
+  // scene::validate's first issue, with the field path a file would get.
+  QVERIFY2(doc.problem().startsWith("goal.position: "), qPrintable(doc.problem()));
   QVERIFY_THROWS_EXCEPTION(widgets::DocumentError, doc.saveAs(dir.filePath("x.json")));
   QVERIFY(!QFile::exists(dir.filePath("x.json")));
   QVERIFY(doc.isModified());
@@ -632,6 +633,11 @@ void TestEditor::plannerSettingsMerge() {
   QVERIFY(!doc.setPlannerSettings(p, h));  // unchanged
   doc.undoStack()->undo();
   QCOMPARE(doc.scenario().planner.samples, 1000);
+  p = doc.scenario().planner;
+  p.controlStep = 0.25;  // any field counts (PlannerSpec's operator==)
+  QVERIFY(doc.setPlannerSettings(p, h));
+  QCOMPARE(doc.scenario().planner.controlStep, 0.25);
+  QVERIFY(!doc.setPlannerSettings(p, h));
 }
 
 QTEST_MAIN(TestEditor)
