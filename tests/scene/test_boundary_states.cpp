@@ -75,7 +75,7 @@ TEST_P(BoundaryStates, ThePlanStartsAtTheStartAndItsCommandsEndAtTheGoal) {
     const cp::CommandSequence seq = cp::parseCommandsCsv(cp::commandsCsv(*plan.timeline, 10.0));
     ASSERT_GE(seq.t.size(), 2u);
     EXPECT_NEAR(seq.t.back(), plan.timeline->duration(), 1e-9);
-    const cp::Integrator integrator(s.vehicle.body, s.environment);
+    const cp::Integrator integrator(s.vehicle.body, sp.problem.environment);
     cp::State x = s.start;
     for (std::size_t k = 0; k + 1 < seq.t.size(); ++k) {
       const cp::Wrench w = seq.wrench[k];

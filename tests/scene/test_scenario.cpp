@@ -681,7 +681,7 @@ TEST(ScenarioErrors, CostAndEnvironment) {
   expectError(with(minimal(), "/cost", {{"model", "time_fuel"}, {"lambda", 0}}), "cost.lambda",
               "expected a positive number");
   expectError(with(minimal(), "/environment", {{"model", "j2"}}), "environment.model",
-              "expected one of \"hcw\", \"gravity\", \"none\", found \"j2\"");
+              "expected one of \"hcw\", \"gravity\", \"polyhedron\", \"none\", found \"j2\"");
   // The engine's Environment::validate message.
   expectError(with(minimal(), "/environment", {{"model", "hcw"}, {"orbit_rate", 0}}),
               "environment.orbit_rate", "must be positive, got 0");
