@@ -1,7 +1,10 @@
 // The polyhedron gravity (Werner–Scheeres): one exact field evaluation of a 5120-facet
 // icosphere (the 5 000-facet model) near its surface, the acceleration alone, the
 // cached field the planner uses (warm lattice), and the planner's own sample evaluation
-// (crater-like descent, ACS+Z) in that field against constant gravity.
+// (crater-like descent, ACS+Z) in that field against constant gravity; and what the
+// desktop application pays for the crater body of crater-acsz-polyhedron (11 232 facets):
+// building its field from the imported mesh (the mesh already in the repository) and one
+// exact acceleration at the start (the view's "down" arrow).
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -12,6 +15,8 @@
 #include "planner/metrics.hpp"
 #include "planner/polyhedron_gravity.hpp"
 #include "planner/so3.hpp"
+#include "scene/problem.hpp"
+#include "scene/scenario.hpp"
 
 namespace cp = cubeplan::planner;
 
@@ -111,8 +116,32 @@ void BM_SampleEvaluationInField(benchmark::State& state) {
   }
 }
 
+const cubeplan::scene::Scenario& craterScenario() {
+  static const cubeplan::scene::Scenario s =
+      cubeplan::scene::loadBuiltinScenario("crater-acsz-polyhedron").scenario;
+  return s;
+}
+
+void BM_CraterBodyFieldBuild(benchmark::State& state) {
+  const cubeplan::scene::Scenario& s = craterScenario();
+  (void)cubeplan::scene::makePolyhedronGravity(s);  // imports the mesh once
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(cubeplan::scene::makePolyhedronGravity(s));
+  }
+}
+
+void BM_CraterBodyAcceleration(benchmark::State& state) {
+  const cubeplan::scene::Scenario& s = craterScenario();
+  const auto field = cubeplan::scene::makePolyhedronGravity(s);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(field->acceleration(s.start.x));
+  }
+}
+
 }  // namespace
 
+BENCHMARK(BM_CraterBodyFieldBuild)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CraterBodyAcceleration)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PolyhedronField5120Facets)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PolyhedronAcceleration5120Facets)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PolyhedronCachedField)->Unit(benchmark::kMicrosecond);

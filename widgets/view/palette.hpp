@@ -36,6 +36,7 @@ struct ScenePalette {
   static constexpr QColor handleActive{255, 230, 80};      ///< hovered / dragged handle
   static constexpr QColor linkVehicle{40, 214, 196};       ///< the vehicle flown over the link
   static constexpr QColor linkGhost{236, 240, 246};        ///< the plan at the link's stream time
+  static constexpr QColor down{250, 250, 255};             ///< the local "down" arrow
   static constexpr QColor text{228, 232, 238};
   static constexpr QColor warning{255, 110, 96};
 

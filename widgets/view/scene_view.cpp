@@ -25,6 +25,7 @@ constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
 constexpr double kHandlePixels = 88.0;  // arrow length of the 3-D handle on screen
 constexpr double kRingRadius = 0.72;    // ring radius / arrow length
+constexpr double kDownPixels = 110.0;   // length of the local "down" arrow on screen
 constexpr double kPlumeHalfAngle = 12.0 * kDeg;
 
 Eigen::Vector4f rgba(const QColor& c, double alpha = 1.0) {
@@ -111,6 +112,8 @@ SceneView::SceneView(QWidget* parent) : QOpenGLWidget(parent) {
   }
   cylinder_ = makeUnitCylinder();
   torus_ = makeTorus(0.03);
+  gravityField_ = new GravityFieldBuilder(this);
+  connect(gravityField_, &GravityFieldBuilder::finished, this, &SceneView::gravityFieldChanged);
 }
 
 SceneView::~SceneView() {
@@ -221,7 +224,9 @@ void SceneView::setScenario(const scene::Scenario& scenario) {
   if (newSource || framedPoints_.empty()) {
     framedPoints_ = fitPoints_;  // an edit of the same scenario does not reframe
   }
-  update();
+  // The polyhedron's field (rebuilt only when its inputs change), for the "down" arrow.
+  gravityField_->request(scenario_);
+  gravityFieldChanged();
   for (const auto& [index, message] : failures) {
     emit meshLoadFailed(index, message);
   }
@@ -450,6 +455,82 @@ void SceneView::setIteration(std::shared_ptr<const planner::IterationPaths> iter
     iterationLines_ = lines;
   }
   update();
+}
+
+// ---------------------------------------------------------------------------- local down
+
+void SceneView::gravityFieldChanged() {
+  downEnvironment_ = scenario_.environment;
+  downEnvironment_.polyhedron = gravityField_->field();
+  downCache_ = {};
+  update();
+}
+
+void SceneView::setLocalDownShown(bool shown) {
+  if (shown != localDownShown_) {
+    localDownShown_ = shown;
+    update();
+  }
+}
+
+std::optional<Eigen::Vector3d> SceneView::localGravity() const {
+  if (!hasScenario_) {
+    return std::nullopt;
+  }
+  const Eigen::Vector3d x = vehiclePose().translation();
+  if (!downCache_.valid || downCache_.x != x) {
+    downCache_.valid = true;
+    downCache_.x = x;
+    downCache_.a = restAcceleration(downEnvironment_, x);
+  }
+  return downCache_.a;
+}
+
+QString SceneView::localDownProblem() const {
+  if (!localDownShown_ || !hasScenario_ ||
+      scenario_.environment.model != planner::Environment::Model::Polyhedron) {
+    return {};
+  }
+  if (gravityField_->busy()) {
+    return QStringLiteral("Local down: computing the gravity of '%1'…")
+        .arg(QString::fromStdString(scenario_.environment.body));
+  }
+  if (!gravityField_->problem().empty()) {
+    return QStringLiteral("Local down not shown: %1: %2")
+        .arg(QString::fromStdString(gravityField_->problemField()),
+             QString::fromStdString(gravityField_->problem()));
+  }
+  return {};
+}
+
+std::optional<SceneView::DownArrow> SceneView::downArrow(const OrbitCamera& cam,
+                                                         QSize viewport) const {
+  if (!localDownShown_) {
+    return std::nullopt;
+  }
+  const std::optional<Eigen::Vector3d> a = localGravity();
+  if (!a) {
+    return std::nullopt;
+  }
+  const Eigen::Isometry3d pose = vehiclePose();
+  const Eigen::Vector3d dir = a->normalized();
+  // From where the direction leaves the vehicle's box, so that a large vehicle on screen
+  // does not hide the arrow's root.
+  const Eigen::Vector3d local = pose.linear().transpose() * dir;
+  const Eigen::Vector3d size = scenario_.vehicle.body.size;
+  double s = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(local[k]) > 1e-12) {
+      s = std::min(s, 0.5 * size[k] / std::abs(local[k]));
+    }
+  }
+  DownArrow out;
+  out.base = pose.translation() + (std::isfinite(s) ? s : 0.0) * dir;
+  const double depth = std::max((out.base - cam.eye()).dot(-cam.back()), cam.nearPlane());
+  out.length = kDownPixels * cam.metresPerPixel(depth, viewport.height());
+  out.tip = out.base + out.length * dir;
+  out.magnitude = a->norm();
+  return out;
 }
 
 // ---------------------------------------------------------------------------- playback
@@ -1289,6 +1370,13 @@ DrawList SceneView::buildDrawList(QSize viewport) const {
     }
   }
 
+  // The local "down" at the vehicle, over everything (the vehicle may be a speck beside a
+  // large body, or behind it).
+  if (const std::optional<DownArrow> down = downArrow(cam, viewport)) {
+    const Eigen::Vector3d dir = (down->tip - down->base) / down->length;
+    arrow(d.onTop, down->base, dir, down->length, 0.03 * down->length, rgba(ScenePalette::down));
+  }
+
   // The 3-D handle on the selection, drawn over everything.
   if (!selection_.isNone() && objectExists(selection_)) {
     const Eigen::Vector3d p = objectPosition(selection_);
@@ -1490,6 +1578,15 @@ void SceneView::paintOverlay(QPainter& painter, QSize viewport) const {
     }
   }
 
+  const std::optional<DownArrow> down = downArrow(cam, viewport);
+  const QString downLabel =
+      down ? QStringLiteral("down, %1 m/s²").arg(down->magnitude, 0, 'g', 3) : QString();
+  if (down) {
+    if (const auto q = at(down->tip)) {
+      text(*q + QPointF(8, 4), downLabel, ScenePalette::down);
+    }
+  }
+
   // Top right: legend.
   struct Entry {
     QColor colour;
@@ -1562,6 +1659,15 @@ void SceneView::paintOverlay(QPainter& painter, QSize viewport) const {
         {ScenePalette::sunKeepOut, QStringLiteral("sun keep-out β = %1° (sensor line stays out)")
                                        .arg(sun->halfAngle / kDeg, 0, 'g', 3)});
   }
+  if (down) {
+    const planner::Environment& e = scenario_.environment;
+    const bool spinning =
+        e.model == planner::Environment::Model::Polyhedron && e.spin.squaredNorm() > 0.0;
+    entries.push_back({ScenePalette::down,
+                       spinning
+                           ? QStringLiteral("local down at the vehicle (gravity + centrifugal)")
+                           : QStringLiteral("local down at the vehicle (gravity)")});
+  }
   entries.push_back(
       {ScenePalette::gridMajor,
        QStringLiteral("grid %1 at z = %2 m").arg(formatLength(gridStep_)).arg(gridZ_, 0, 'f', 2)});
@@ -1597,6 +1703,9 @@ void SceneView::paintOverlay(QPainter& painter, QSize viewport) const {
           ScenePalette::text);
   for (const QString& p : problemSummaries_ + sceneProblems_) {
     addInfo(p, ScenePalette::warning);
+  }
+  if (const QString p = localDownProblem(); !p.isEmpty()) {
+    addInfo(p, gravityField_->busy() ? ScenePalette::text : ScenePalette::warning);
   }
   if (hasPlan_ && planStale_) {
     addInfo(QStringLiteral("Plan out of date: the scene changed since it was planned (F5 "

@@ -20,6 +20,7 @@
 #include "scene/scenario.hpp"
 #include "widgets/view/camera.hpp"
 #include "widgets/view/geometry.hpp"
+#include "widgets/view/local_gravity.hpp"
 #include "widgets/view/mesh_cache.hpp"
 #include "widgets/view/object_ref.hpp"
 #include "widgets/view/palette.hpp"
@@ -102,6 +103,24 @@ class SceneView : public QOpenGLWidget {
   /// top left until replaced.
   void setSceneProblems(const QStringList& problems);
   const QStringList& sceneProblems() const { return sceneProblems_; }
+  /// The local "down" arrow (View ▸ Local Down, off by default): from the vehicle as drawn
+  /// (vehiclePose(): the start pose while editing, the plan at the playback time) along
+  /// localGravity(), a constant length on screen, drawn over everything, with its
+  /// magnitude at the tip and in the legend. Only the constant-gravity and polyhedron
+  /// models have one. The polyhedron's field is built on a worker thread when the arrow
+  /// is shown (gravityField()); the view says so while it is built or when it cannot be.
+  void setLocalDownShown(bool shown);
+  bool localDownShown() const { return localDownShown_; }
+  /// The acceleration a body at rest feels at the vehicle's drawn position
+  /// (restAcceleration), m/s²: nullopt for HCW and None, and for the polyhedron while its
+  /// field is not built (or cannot be). The exact field is evaluated once per position
+  /// (≈ 0.3 ms for the 11 232-facet crater body), not once per paint.
+  std::optional<Eigen::Vector3d> localGravity() const;
+  /// Why the arrow shown is missing (the field being built, or its problem), else empty.
+  QString localDownProblem() const;
+  /// The polyhedron field builder behind the arrow (tests wait for its finished()).
+  const GravityFieldBuilder* gravityField() const { return gravityField_; }
+
   /// First and last sample time of the plan (0, 0 without one), s.
   double planStartTime() const;
   double planEndTime() const;
@@ -235,6 +254,12 @@ class SceneView : public QOpenGLWidget {
   void takeCamera();  // leave automatic fitting, keeping the current view
   DrawList buildDrawList(QSize viewport) const;
   void paintOverlay(QPainter& painter, QSize viewport) const;
+  struct DownArrow {
+    Eigen::Vector3d base, tip;
+    double length = 0.0;     // frame m
+    double magnitude = 0.0;  // m/s²
+  };
+  std::optional<DownArrow> downArrow(const OrbitCamera& camera, QSize viewport) const;
 
   // Poses (with a live handle drag applied).
   bool objectExists(ObjectRef ref) const;
@@ -276,6 +301,17 @@ class SceneView : public QOpenGLWidget {
 
   std::shared_ptr<const planner::IterationPaths> iteration_;
   std::shared_ptr<const LineData> iterationLines_;
+
+  bool localDownShown_ = false;
+  GravityFieldBuilder* gravityField_ = nullptr;
+  planner::Environment downEnvironment_;  // the scenario's, with the field built
+  struct DownCache {
+    bool valid = false;
+    Eigen::Vector3d x = Eigen::Vector3d::Zero();
+    std::optional<Eigen::Vector3d> a;
+  };
+  mutable DownCache downCache_;
+  void gravityFieldChanged();
 
   std::vector<EstimatedVehicle> estimated_;
   std::optional<Eigen::Isometry3d> estimationCamera_;

@@ -1,6 +1,7 @@
 // The 3-D scene view as a user sees it: renders of the reference scenario with a plan and
 // a live CE iteration (pixels of each object's colour where it projects), picking by
-// click, fitting, standard views, playback, the 3-D handle and broken meshes.
+// click, fitting, standard views, playback, the 3-D handle and broken meshes; the local
+// "down" arrow's direction (computed, not read from pixels).
 
 #include <QApplication>
 #include <QDir>
@@ -15,6 +16,7 @@
 #include "planner/planning.hpp"
 #include "scene/problem.hpp"
 #include "scene/scenario.hpp"
+#include "widgets/view/local_gravity.hpp"
 #include "widgets/view/scene_view.hpp"
 
 using cubeplan::widgets::ObjectRef;
@@ -826,6 +828,113 @@ class TestSceneView : public QObject {
             25);
     QVERIFY(view.objectAt(view.project(missing.position)).isNone() ||
             view.objectAt(view.project(missing.position)).index < 5);
+  }
+
+  // The arrow points along the acceleration a body at rest feels at the vehicle: the
+  // exact polyhedron field of the crater body plus the centrifugal term of its spin, at
+  // the start while editing and at the playback position of a plan.
+  void localDownFollowsThePolyhedronField() {
+    const scene::Scenario s = scene::loadBuiltinScenario("crater-acsz-polyhedron").scenario;
+    SceneView view;
+    view.resize(900, 640);
+    QVERIFY(!view.localDownShown());
+    view.setLocalDownShown(true);
+    QSignalSpy built(view.gravityField(), &cubeplan::widgets::GravityFieldBuilder::finished);
+    view.setScenario(s);
+    QVERIFY(view.gravityField()->busy());  // on a worker thread
+    QVERIFY(!view.localGravity().has_value());
+    QVERIFY(view.localDownProblem().contains("computing the gravity of 'asteroid'"));
+    QVERIFY(built.wait(60000));
+    QVERIFY(!view.gravityField()->busy());
+    QVERIFY2(view.gravityField()->problem().empty(), view.gravityField()->problem().c_str());
+    QVERIFY(view.localDownProblem().isEmpty());
+
+    // The field built independently, and the acceleration at rest from its definition.
+    const auto field = scene::makePolyhedronGravity(s);
+    const Eigen::Vector3d w = s.environment.spin;
+    auto expected = [&](const Eigen::Vector3d& x) {
+      return Eigen::Vector3d(field->acceleration(x) - w.cross(w.cross(x - field->centerOfMass())));
+    };
+    const std::optional<Eigen::Vector3d> a = view.localGravity();
+    QVERIFY(a.has_value());
+    const Eigen::Vector3d want = expected(s.start.x);
+    QVERIFY((a->normalized() - want.normalized()).norm() < 1e-12);
+    QVERIFY(std::abs(a->norm() - want.norm()) < 1e-12 * want.norm());
+    // What that is: about 5e-5 m/s², nearly straight down above the crater, less the
+    // centrifugal term of the spin (Ω²r ≈ 6e-6 m/s² at 70 m from the axis, upward here).
+    QVERIFY(a->norm() > 4e-5 && a->norm() < 7e-5);
+    QVERIFY(a->normalized().dot(-Eigen::Vector3d::UnitZ()) > 0.99);
+    QVERIFY((*a - field->acceleration(s.start.x)).norm() > 5e-6);
+    // The force the planner applies to a vehicle at rest there (the cached field) agrees
+    // within the cache's stated error (4e-10 m/s² above 1 m from the surface).
+    planner::Environment env = s.environment;
+    env.polyhedron = field;
+    const Eigen::Vector3d planned = env.force(s.start.x, Eigen::Vector3d::Zero(), 1.0);
+    QVERIFY((planned - *a).norm() < 1e-8);
+
+    // A plan shown: the arrow follows the vehicle along it.
+    planner::SampledTrajectory t;
+    for (int k = 0; k <= 4; ++k) {
+      planner::TrajectoryPoint p;
+      p.t = 10.0 * k;
+      p.state.x = s.start.x + Eigen::Vector3d(0.75 * k, 0.1 * k, -0.7 * k);
+      t.points.push_back(p);
+    }
+    t.commands = Eigen::MatrixXd::Zero(1, 5);
+    t.allocationOk.assign(5, 1);
+    view.setPlan(t, s.vehicle.layout());
+    view.setPlaybackTime(25.0);
+    const Eigen::Vector3d x = view.vehiclePose().translation();
+    QVERIFY((x - s.start.x).norm() > 1.0);
+    const std::optional<Eigen::Vector3d> b = view.localGravity();
+    QVERIFY(b.has_value());
+    QVERIFY((b->normalized() - expected(x).normalized()).norm() < 1e-12);
+    QVERIFY((b->normalized() - a->normalized()).norm() > 1e-4);  // "down" changes with x
+    // Painting twice at one position evaluates nothing new: the same value comes back.
+    QCOMPARE(*view.localGravity(), *b);
+
+    // An edit that leaves the body alone does not rebuild the field.
+    scene::Scenario moved = s;
+    moved.goal.position.z() += 0.1;
+    const auto before = view.gravityField()->field();
+    view.setScenario(moved);
+    QVERIFY(!view.gravityField()->busy());
+    QCOMPARE(view.gravityField()->field().get(), before.get());
+
+    const QImage image = view.renderImage(view.size());
+    savePng(image, "cubeplan-view-local-down.png");
+    QVERIFY(!image.isNull());
+  }
+
+  void localDownOfTheOtherModels() {
+    scene::Scenario s = reference();  // HCW: no down
+    SceneView view;
+    view.resize(640, 480);
+    view.setLocalDownShown(true);
+    view.setScenario(s);
+    QVERIFY(!view.gravityField()->busy());
+    QVERIFY(!view.localGravity().has_value());
+    QVERIFY(view.localDownProblem().isEmpty());
+    s.environment = planner::Environment::none();
+    view.setScenario(s);
+    QVERIFY(!view.localGravity().has_value());
+    s.environment = planner::Environment::constantGravity(Eigen::Vector3d(1e-4, 0.0, -2e-4));
+    view.setScenario(s);
+    QVERIFY(view.localGravity().has_value());
+    QCOMPARE(*view.localGravity(), Eigen::Vector3d(1e-4, 0.0, -2e-4));
+
+    // A polyhedron whose body is a box: the view says why there is no arrow.
+    s.environment.model = planner::Environment::Model::Polyhedron;
+    s.environment.body = s.obstacles[0].name;
+    s.environment.density = 2000.0;
+    QSignalSpy built(view.gravityField(), &cubeplan::widgets::GravityFieldBuilder::finished);
+    view.setScenario(s);
+    QVERIFY(built.count() > 0 || built.wait(30000));
+    QVERIFY(!view.localGravity().has_value());
+    QCOMPARE(view.gravityField()->problemField(), std::string("environment.body"));
+    QVERIFY(view.localDownProblem().contains("not a mesh"));
+    view.setLocalDownShown(false);
+    QVERIFY(view.localDownProblem().isEmpty());
   }
 
   void meshObstaclesAreDrawnPickedAndCached() {
