@@ -10,12 +10,14 @@
 #include <QLabel>
 #include <QSignalBlocker>
 #include <QVBoxLayout>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
 
 #include "widgets/editor/mission_document.hpp"
 #include "widgets/editor/pose_fields.hpp"
+#include "widgets/view/local_gravity.hpp"
 
 namespace cubeplan::widgets {
 
@@ -24,7 +26,8 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 using Model = planner::Environment::Model;
-const Model kModels[] = {Model::Hcw, Model::Gravity, Model::None};
+const Model kModels[] = {Model::Hcw, Model::Gravity, Model::Polyhedron, Model::None};
+constexpr double kDefaultDensity = 2000.0;  // kg/m³, a rocky small body
 const scene::CostModel kCosts[] = {scene::CostModel::ThrustTorque, scene::CostModel::Fuel,
                                    scene::CostModel::TimeFuel};
 
@@ -58,6 +61,7 @@ EnvironmentPanel::EnvironmentPanel(MissionDocument* document, QWidget* parent)
   model_->setObjectName("model");
   model_->addItem(tr("Orbit (HCW)"));
   model_->addItem(tr("Constant gravity"));
+  model_->addItem(tr("Polyhedron (shape model)"));
   model_->addItem(tr("None"));
   model_->setItemData(0,
                       tr("Hill–Clohessy–Wiltshire relative motion with gravity-gradient "
@@ -65,7 +69,11 @@ EnvironmentPanel::EnvironmentPanel(MissionDocument* document, QWidget* parent)
                       Qt::ToolTipRole);
   model_->setItemData(1, tr("A constant gravity field, e.g. near an asteroid's surface"),
                       Qt::ToolTipRole);
-  model_->setItemData(2, tr("No external force: deep space, an air table"), Qt::ToolTipRole);
+  model_->setItemData(2,
+                      tr("The exact gravity of a mesh obstacle as a solid of constant density "
+                         "(Werner–Scheeres), optionally spinning: near a small body"),
+                      Qt::ToolTipRole);
+  model_->setItemData(3, tr("No external force: deep space, an air table"), Qt::ToolTipRole);
   df->addRow(tr("Model"), model_);
   auto* rateRow = new QHBoxLayout();
   orbitRate_ = makeSpinBox(1e-9, 1.0, 9, QStringLiteral(" rad/s"), dynamics);
@@ -88,6 +96,46 @@ EnvironmentPanel::EnvironmentPanel(MissionDocument* document, QWidget* parent)
     row->setDirection(QBoxLayout::TopToBottom);
   }
   df->addRow(tr("Gravity (m/s²)"), gravity_);
+
+  // Polyhedron: the body, its density or G M, its spin; what the field is, or why not.
+  body_ = makeComboBox(dynamics);
+  body_->setObjectName("polyhedronBody");
+  body_->setToolTip(tr("The mesh obstacle whose gravity acts: a closed shape model"));
+  df->addRow(tr("Body"), body_);
+  massGiven_ = makeComboBox(dynamics);
+  massGiven_->setObjectName("polyhedronMassGiven");
+  massGiven_->addItem(tr("Density (kg/m³)"));
+  massGiven_->addItem(tr("G M (m³/s²)"));
+  massGiven_->setToolTip(tr("Which of the two is given; the other follows from the volume"));
+  df->addRow(tr("Mass given by"), massGiven_);
+  density_ = makeSpinBox(1e-3, 1e6, 3, QStringLiteral(" kg/m³"), dynamics);
+  density_->setObjectName("density");
+  density_->setSingleStep(100.0);
+  density_->setValue(kDefaultDensity);
+  density_->setToolTip(tr("Bulk density of the body (constant throughout)"));
+  df->addRow(tr("Density"), density_);
+  gm_ = makeSpinBox(1e-9, 1e15, 9, QStringLiteral(" m³/s²"), dynamics);
+  gm_->setObjectName("gm");
+  gm_->setStepType(QAbstractSpinBox::AdaptiveDecimalStepType);
+  gm_->setToolTip(tr("Gravitational parameter G M of the body"));
+  df->addRow(tr("G M"), gm_);
+  spin_ = new Vector3Edit("spin", -1.0, 1.0, 8, QString(), dynamics);
+  spin_->setSingleStep(1e-5);
+  spin_->setToolTip(
+      tr("The body's angular velocity in frame axes, rad/s (zero: not spinning); the frame "
+         "turns with the body about its centre of mass"));
+  if (auto* row = qobject_cast<QBoxLayout*>(spin_->layout())) {
+    row->setDirection(QBoxLayout::TopToBottom);
+  }
+  df->addRow(tr("Spin (rad/s)"), spin_);
+  polyStatus_ = new QLabel(dynamics);
+  polyStatus_->setObjectName("polyhedronStatus");
+  polyStatus_->setWordWrap(true);
+  polyStatus_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  df->addRow(polyStatus_);
+  dynamicsForm_ = df;
+  field_ = new GravityFieldBuilder(this);
+  connect(field_, &GravityFieldBuilder::finished, this, &EnvironmentPanel::showPolyhedronStatus);
   column->addWidget(dynamics);
 
   // Constraints.
@@ -151,8 +199,40 @@ EnvironmentPanel::EnvironmentPanel(MissionDocument* document, QWidget* parent)
   column->addStretch(1);
 
   // Edits → document.
-  connect(model_, &QComboBox::currentIndexChanged, this,
-          [this](int i) { doc_->setEnvironmentModel(kModels[i]); });
+  connect(model_, &QComboBox::currentIndexChanged, this, &EnvironmentPanel::modelChosen);
+  connect(body_, &QComboBox::activated, this, [this](int i) {
+    const planner::Environment& e = doc_->scenario().environment;
+    polyhedronEdited(body_->itemData(i).toString().toStdString(), e.density, e.gm, e.spin);
+  });
+  connect(massGiven_, &QComboBox::activated, this, [this](int i) {
+    const planner::Environment& e = doc_->scenario().environment;
+    // The same body: the value the other one has now (from the field when it is built).
+    if (i == 0 && e.gm > 0.0) {
+      const double rho = field_->field() ? field_->field()->density() : density_->value();
+      polyhedronEdited(e.body, rho, 0.0, e.spin);
+    } else if (i == 1 && e.density > 0.0) {
+      const double gm = field_->field() ? field_->field()->gm() : gm_->value();
+      polyhedronEdited(e.body, 0.0, gm, e.spin);
+    }
+  });
+  connect(density_, &QDoubleSpinBox::valueChanged, this, [this](double v) {
+    const planner::Environment& e = doc_->scenario().environment;
+    if (e.model == Model::Polyhedron && massGiven_->currentIndex() == 0) {
+      polyhedronEdited(e.body, v, 0.0, e.spin);
+    }
+  });
+  connect(gm_, &QDoubleSpinBox::valueChanged, this, [this](double v) {
+    const planner::Environment& e = doc_->scenario().environment;
+    if (e.model == Model::Polyhedron && massGiven_->currentIndex() == 1) {
+      polyhedronEdited(e.body, 0.0, v, e.spin);
+    }
+  });
+  connect(spin_, &Vector3Edit::componentEdited, this, [this](int k, double v) {
+    const planner::Environment& e = doc_->scenario().environment;
+    Eigen::Vector3d w = e.spin;
+    w[k] = v;
+    polyhedronEdited(e.body, e.density, e.gm, w);
+  });
   connect(orbitRate_, &QDoubleSpinBox::valueChanged, this, [this](double w) {
     if (!doc_->setOrbitRate(w)) {
       refresh();
@@ -194,15 +274,119 @@ EnvironmentPanel::EnvironmentPanel(MissionDocument* document, QWidget* parent)
     }
   });
   auto endRun = [this] { doc_->endEditRun(); };
-  for (QDoubleSpinBox* b :
-       {orbitRate_, maxSpeed_, maxRate_, clearance_, lambda_, fov_.halfAngle, sun_.halfAngle}) {
+  for (QDoubleSpinBox* b : {orbitRate_, density_, gm_, maxSpeed_, maxRate_, clearance_, lambda_,
+                            fov_.halfAngle, sun_.halfAngle}) {
     connect(b, &QDoubleSpinBox::editingFinished, this, endRun);
   }
-  for (Vector3Edit* e : {gravity_, fov_.axis, fov_.sensor, sun_.axis, sun_.sensor}) {
+  for (Vector3Edit* e : {gravity_, spin_, fov_.axis, fov_.sensor, sun_.axis, sun_.sensor}) {
     connect(e, &Vector3Edit::editingFinished, this, endRun);
   }
-  connect(doc_, &MissionDocument::changed, this, &EnvironmentPanel::refresh);
+  connect(doc_, &MissionDocument::changed, this, [this] {
+    notice_.clear();
+    refresh();
+  });
   refresh();
+}
+
+void EnvironmentPanel::modelChosen(int index) {
+  const scene::Scenario& s = doc_->scenario();
+  if (kModels[index] != Model::Polyhedron) {
+    doc_->setEnvironmentModel(kModels[index]);
+    return;
+  }
+  if (s.environment.model == Model::Polyhedron) {
+    return;
+  }
+  // The polyhedron needs a body: the first mesh obstacle, at the density shown.
+  for (const scene::ObstacleSpec& o : s.obstacles) {
+    if (o.shape == scene::ObstacleSpec::Shape::Mesh) {
+      doc_->setPolyhedron(o.name, density_->value(), 0.0, Eigen::Vector3d::Zero());
+      return;
+    }
+  }
+  notice_ =
+      tr("The polyhedron model needs the body's shape model as a mesh obstacle, and "
+         "this scenario has none: import it first (Edit ▸ Import Mesh), then choose "
+         "the model again.");
+  refresh();  // back to the current model
+}
+
+void EnvironmentPanel::polyhedronEdited(const std::string& body, double density, double gm,
+                                        const Eigen::Vector3d& spin) {
+  if (!doc_->setPolyhedron(body, density, gm, spin)) {
+    refresh();  // refused: show the scenario's values again
+  }
+}
+
+void EnvironmentPanel::showPolyhedronStatus() {
+  const scene::Scenario& s = doc_->scenario();
+  const planner::Environment& e = s.environment;
+  const bool poly = e.model == Model::Polyhedron;
+  auto show = [this](const QString& text, bool warning) {
+    polyStatus_->setText(text);
+    polyStatus_->setStyleSheet(warning ? QStringLiteral("color: #d9482b;") : QString());
+    dynamicsForm_->setRowVisible(polyStatus_, !text.isEmpty());
+  };
+  if (!notice_.isEmpty()) {
+    show(notice_, true);
+    return;
+  }
+  if (!poly) {
+    show(QString(), false);
+    return;
+  }
+  const QString body = QString::fromStdString(e.body);
+  if (field_->busy()) {
+    show(tr("Computing the gravity of '%1'…").arg(body), false);
+    return;
+  }
+  if (const auto& f = field_->field()) {
+    if (e.gm > 0.0) {
+      showValue(density_, f->density());
+    } else {
+      showValue(gm_, f->gm());
+    }
+    show(tr("'%1': %2 facets, volume %3 m³, G M %4 m³/s², density %5 kg/m³; centre of mass "
+            "(%6, %7, %8) m.")
+             .arg(body)
+             .arg(f->faceCount())
+             .arg(f->volume(), 0, 'g', 4)
+             .arg(f->gm(), 0, 'g', 4)
+             .arg(f->density(), 0, 'g', 5)
+             .arg(f->centerOfMass().x(), 0, 'f', 1)
+             .arg(f->centerOfMass().y(), 0, 'f', 1)
+             .arg(f->centerOfMass().z(), 0, 'f', 1),
+         false);
+    return;
+  }
+  // Why there is no field, in the user's words; planning refuses the scene until fixed.
+  const QString problem = QString::fromStdString(field_->problem());
+  const auto it = std::find_if(s.obstacles.begin(), s.obstacles.end(),
+                               [&](const scene::ObstacleSpec& o) { return o.name == e.body; });
+  const bool anyMesh = std::any_of(
+      s.obstacles.begin(), s.obstacles.end(),
+      [](const scene::ObstacleSpec& o) { return o.shape == scene::ObstacleSpec::Shape::Mesh; });
+  QString text;
+  if (it == s.obstacles.end()) {
+    text = anyMesh ? tr("No obstacle is named '%1' any more: choose the body above.").arg(body)
+                   : tr("No obstacle is named '%1', and the scenario has no mesh obstacle: "
+                        "import the body's shape model (Edit ▸ Import Mesh) or choose another "
+                        "model.")
+                         .arg(body);
+  } else if (it->shape != scene::ObstacleSpec::Shape::Mesh) {
+    text = tr("'%1' is a %2, not a mesh: the gravity needs the body's closed shape model. "
+              "Choose a mesh obstacle above.")
+               .arg(body, QString::fromStdString(scene::toString(it->shape)));
+  } else if (field_->problemField() == "environment.body") {
+    text = tr("The gravity of '%1' cannot be computed: its mesh must be one closed, "
+              "consistently oriented surface, and %2. Repair the mesh or choose another body.")
+               .arg(body, problem);
+  } else if (field_->problemField().rfind("obstacles[", 0) == 0) {
+    text = tr("The mesh of '%1' cannot be read: %2").arg(body, problem);
+  } else {
+    text = QString::fromStdString(field_->problemField()) + ": " + problem;
+  }
+  show(text + tr(" Planning refuses the scene until then."), true);
 }
 
 EnvironmentPanel::ConeFields EnvironmentPanel::makeCone(const QString& title, const QString& prefix,
@@ -290,10 +474,12 @@ void EnvironmentPanel::coneEdited(bool sun) {
 
 void EnvironmentPanel::refresh() {
   const scene::Scenario& s = doc_->scenario();
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < 4; ++i) {
     if (kModels[i] == s.environment.model) {
       select(model_, i);
     }
+  }
+  for (int i = 0; i < 3; ++i) {
     if (kCosts[i] == s.cost.model) {
       select(cost_, i);
     }
@@ -304,6 +490,45 @@ void EnvironmentPanel::refresh() {
   gravity_->setValue(s.environment.gravity);
   orbitRate_->setEnabled(s.environment.model == Model::Hcw);
   gravity_->setEnabled(s.environment.model == Model::Gravity);
+
+  // Polyhedron: the mesh obstacles to choose from (and the body named, if it is none).
+  const planner::Environment& e = s.environment;
+  const bool poly = e.model == Model::Polyhedron;
+  {
+    const QSignalBlocker block(body_);
+    body_->clear();
+    int current = -1;
+    for (const scene::ObstacleSpec& o : s.obstacles) {
+      if (o.shape == scene::ObstacleSpec::Shape::Mesh) {
+        if (o.name == e.body) {
+          current = body_->count();
+        }
+        body_->addItem(QString::fromStdString(o.name), QString::fromStdString(o.name));
+      }
+    }
+    if (poly && current < 0) {
+      current = body_->count();
+      body_->addItem(tr("%1 (not a mesh obstacle)").arg(QString::fromStdString(e.body)),
+                     QString::fromStdString(e.body));
+    }
+    body_->setCurrentIndex(current);
+  }
+  select(massGiven_, poly && e.gm > 0.0 ? 1 : 0);
+  if (poly && e.gm > 0.0) {
+    showValue(gm_, e.gm);
+  } else if (poly) {
+    showValue(density_, e.density);
+  }
+  density_->setEnabled(poly && e.gm == 0.0);
+  gm_->setEnabled(poly && e.gm > 0.0);
+  spin_->setValue(e.spin);
+  for (QWidget* w : {static_cast<QWidget*>(body_), static_cast<QWidget*>(massGiven_),
+                     static_cast<QWidget*>(density_), static_cast<QWidget*>(gm_),
+                     static_cast<QWidget*>(spin_)}) {
+    dynamicsForm_->setRowVisible(w, poly);
+  }
+  field_->request(s);
+  showPolyhedronStatus();
 
   const bool speed = std::isfinite(s.constraints.maxSpeed);
   check(limitSpeed_, speed);

@@ -393,7 +393,12 @@ bool MissionDocument::renameObstacle(int index, const std::string& name) {
     return false;
   }
   return edit(tr("Rename %1").arg(QString::fromStdString(scenario_.obstacles[index].name)),
-              QString(), [&](scene::Scenario& s) { s.obstacles[index].name = name; });
+              QString(), [&](scene::Scenario& s) {
+                if (s.environment.body == s.obstacles[index].name) {
+                  s.environment.body = name;  // the polyhedron's body keeps its obstacle
+                }
+                s.obstacles[index].name = name;
+              });
 }
 
 int MissionDocument::addObstacle(scene::ObstacleSpec obstacle) {
@@ -645,6 +650,34 @@ bool MissionDocument::setGravity(const Eigen::Vector3d& gravity) {
   }
   return edit(tr("Gravity"), "environment/gravity",
               [&](scene::Scenario& s) { s.environment.gravity = gravity; });
+}
+
+bool MissionDocument::setPolyhedron(const std::string& body, double density, double gm,
+                                    const Eigen::Vector3d& spin) {
+  const bool mass = (positive(density) && gm == 0.0) || (positive(gm) && density == 0.0);
+  if (body.empty() || !mass || !finite(spin)) {
+    return false;
+  }
+  const planner::Environment& e = scenario_.environment;
+  const bool model = e.model != planner::Environment::Model::Polyhedron;
+  const bool bodyChanged = e.body != body;
+  const bool massChanged = e.density != density || e.gm != gm;
+  if (!model && !bodyChanged && !massChanged && e.spin == spin) {
+    return false;
+  }
+  // Merging key: one field per run (dragging the density is one step, the body another).
+  const QString key = model         ? QString()
+                      : bodyChanged ? QStringLiteral("environment/body")
+                      : massChanged ? QStringLiteral("environment/mass")
+                                    : QStringLiteral("environment/spin");
+  return edit(model ? tr("Environment model") : tr("Polyhedron gravity"), key,
+              [&](scene::Scenario& s) {
+                s.environment.model = planner::Environment::Model::Polyhedron;
+                s.environment.body = body;
+                s.environment.density = density;
+                s.environment.gm = gm;
+                s.environment.spin = spin;
+              });
 }
 
 bool MissionDocument::setMaxSpeed(double maxSpeed) {

@@ -92,7 +92,7 @@ class MissionDocument : public QObject {
   bool setObstacleSize(int index, const Eigen::Vector3d& size);  ///< box, each > 0
   bool setObstacleRadius(int index, double radius);              ///< sphere, > 0
   bool setObstacleScale(int index, double scale);                ///< mesh, > 0
-  /// A non-empty name not used by another obstacle.
+  /// A non-empty name not used by another obstacle (the polyhedron's body follows it).
   bool renameObstacle(int index, const std::string& name);
   /// Appends an obstacle (its name is made unique: "box" → "box_2" …), selects it and
   /// returns its index, or −1 when the shape's size/radius/scale is not positive.
@@ -128,6 +128,12 @@ class MissionDocument : public QObject {
   bool setEnvironmentModel(planner::Environment::Model model);
   bool setOrbitRate(double rate);  ///< > 0
   bool setGravity(const Eigen::Vector3d& gravity);
+  /// The polyhedron model (and the model set to it): the mesh obstacle `body` (a
+  /// non-empty name; whether it names a closed mesh is the field's to say,
+  /// scene::makePolyhedronGravity), exactly one of `density` (kg/m³) and `gm` (m³/s²)
+  /// positive and the other 0, the body's spin in frame axes (rad/s, finite).
+  bool setPolyhedron(const std::string& body, double density, double gm,
+                     const Eigen::Vector3d& spin);
 
   bool setMaxSpeed(double maxSpeed);                      ///< > 0; +∞ removes the bound
   bool setMaxRate(const std::optional<double>& maxRate);  ///< > 0; nullopt: the layout's

@@ -21,6 +21,7 @@
 #include <numbers>
 
 #include "planner/thrusters.hpp"
+#include "scene/problem.hpp"
 #include "scene/scenario.hpp"
 #include "widgets/editor/environment_panel.hpp"
 #include "widgets/editor/mesh_import_dialog.hpp"
@@ -91,6 +92,8 @@ class TestEditor : public QObject {
   void vehiclePanelPresetByCombo();
   void customLayoutFiles();
   void environmentPanelEdits();
+  void environmentPanelPolyhedron();
+  void environmentPanelPolyhedronProblems();
   void plannerSettingsMerge();
 };
 
@@ -617,6 +620,136 @@ void TestEditor::environmentPanelEdits() {
   QVERIFY(limitSpeed->isChecked());
   QCOMPARE(model->currentIndex(), 0);
   QVERIFY(!doc.isModified());
+}
+
+// Waits for the panel's field build (a worker thread) to report.
+bool waitForStatus(QLabel* status, const QString& not_) {
+  for (int i = 0; i < 600 && status->text().contains(not_); ++i) {
+    QTest::qWait(50);
+  }
+  return !status->text().contains(not_);
+}
+
+void TestEditor::environmentPanelPolyhedron() {
+  MissionDocument doc;
+  doc.openBuiltin("crater-acsz-polyhedron");
+  const std::string original = fileForm(doc.scenario());
+  widgets::EnvironmentPanel panel(&doc);
+  auto* model = child<QComboBox>(&panel, "model");
+  QCOMPARE(model->currentText(), QStringLiteral("Polyhedron (shape model)"));
+  auto* body = child<QComboBox>(&panel, "polyhedronBody");
+  QCOMPARE(body->count(), 1);
+  QCOMPARE(body->currentText(), QStringLiteral("asteroid"));
+  auto* given = child<QComboBox>(&panel, "polyhedronMassGiven");
+  auto* density = child<QDoubleSpinBox>(&panel, "density");
+  auto* gm = child<QDoubleSpinBox>(&panel, "gm");
+  QCOMPARE(given->currentIndex(), 0);
+  QCOMPARE(density->value(), 2000.0);
+  QVERIFY(density->isEnabled() && !gm->isEnabled());
+  QCOMPARE(child<QDoubleSpinBox>(&panel, "spinY")->value(), 0.0002909);
+  auto* status = child<QLabel>(&panel, "polyhedronStatus");
+  QVERIFY(waitForStatus(status, "Computing"));
+  QVERIFY2(status->text().contains("11232 facets"), qPrintable(status->text()));
+
+  // Density, then G M instead (the same body: G M = G ρ V), spin: each an undo step.
+  density->setValue(2500.0);
+  QCOMPARE(doc.scenario().environment.density, 2500.0);
+  doc.endEditRun();
+  QVERIFY(waitForStatus(status, "Computing"));
+  given->setCurrentIndex(1);
+  emit given->activated(1);
+  const planner::Environment& e = doc.scenario().environment;
+  QCOMPARE(e.density, 0.0);
+  QVERIFY(e.gm > 0.0);
+  QVERIFY(gm->isEnabled() && !density->isEnabled());
+  auto field = scene::makePolyhedronGravity(doc.scenario());
+  QVERIFY(std::abs(field->density() - 2500.0) < 1e-9 * 2500.0);
+  QVERIFY(doc.problem().isEmpty());
+  child<QDoubleSpinBox>(&panel, "spinZ")->setValue(1e-4);
+  QCOMPARE(doc.scenario().environment.spin, Eigen::Vector3d(0.0, 0.0002909, 1e-4));
+  QVERIFY(doc.problem().isEmpty());
+  // The scenario as a file says the same.
+  const nlohmann::json j = scene::toJsonValue(doc.scenario(), "/");
+  QCOMPARE(j["environment"]["model"].get<std::string>(), std::string("polyhedron"));
+  QVERIFY(!j["environment"].contains("density"));
+  QCOMPARE(j["environment"]["gm"].get<double>(), doc.scenario().environment.gm);
+
+  // Obstacles: the body list follows additions and renames (the body with it).
+  scene::ObstacleSpec rock = doc.scenario().obstacles[0];
+  rock.name = "rock";
+  rock.position += Eigen::Vector3d(400.0, 0.0, 0.0);
+  QCOMPARE(doc.addObstacle(rock), 1);
+  QCOMPARE(body->count(), 2);
+  QVERIFY(doc.renameObstacle(0, "ceres"));
+  QCOMPARE(doc.scenario().environment.body, std::string("ceres"));
+  QCOMPARE(body->currentText(), QStringLiteral("ceres"));
+  body->setCurrentIndex(1);
+  emit body->activated(1);
+  QCOMPARE(doc.scenario().environment.body, std::string("rock"));
+  // The body deleted: named as missing, reported, the scene otherwise intact.
+  QVERIFY(doc.removeObstacle(1));
+  QCOMPARE(body->currentText(), QStringLiteral("rock (not a mesh obstacle)"));
+  QVERIFY(waitForStatus(status, "Computing"));
+  QVERIFY2(status->text().contains("No obstacle is named 'rock'"), qPrintable(status->text()));
+
+  while (doc.undoStack()->canUndo()) {
+    doc.undoStack()->undo();
+  }
+  QCOMPARE(fileForm(doc.scenario()), original);
+  QCOMPARE(body->currentText(), QStringLiteral("asteroid"));
+  QCOMPARE(density->value(), 2000.0);
+  QVERIFY(!doc.isModified());
+
+  // Leaving the model drops its fields; undo brings them back.
+  model->setCurrentIndex(1);
+  QCOMPARE(doc.scenario().environment.model, planner::Environment::Model::Gravity);
+  QVERIFY(doc.scenario().environment.body.empty());
+  QVERIFY(!body->isVisibleTo(&panel));
+  model->setCurrentIndex(2);  // back: the first mesh obstacle, the density shown
+  QCOMPARE(doc.scenario().environment.model, planner::Environment::Model::Polyhedron);
+  QCOMPARE(doc.scenario().environment.body, std::string("asteroid"));
+  QCOMPARE(doc.scenario().environment.density, 2000.0);
+  doc.undoStack()->undo();
+  doc.undoStack()->undo();
+  QCOMPARE(fileForm(doc.scenario()), original);
+}
+
+void TestEditor::environmentPanelPolyhedronProblems() {
+  // No mesh obstacle: the choice is refused and said why; the scene is unchanged.
+  MissionDocument doc;
+  widgets::EnvironmentPanel panel(&doc);
+  auto* model = child<QComboBox>(&panel, "model");
+  auto* status = child<QLabel>(&panel, "polyhedronStatus");
+  model->setCurrentIndex(2);
+  QCOMPARE(doc.scenario().environment.model, planner::Environment::Model::Hcw);
+  QCOMPARE(model->currentIndex(), 0);
+  QVERIFY(!doc.isModified());
+  QVERIFY(status->isVisibleTo(&panel));
+  QVERIFY(status->text().contains("needs the body's shape model as a mesh obstacle"));
+
+  // The crater's open surface: accepted as a scenario, reported as no gravity field.
+  doc.openBuiltin("crater-acsz");
+  QVERIFY(status->text().isEmpty());
+  model->setCurrentIndex(2);
+  QCOMPARE(doc.scenario().environment.model, planner::Environment::Model::Polyhedron);
+  QCOMPARE(doc.scenario().environment.body, std::string("crater"));
+  QVERIFY(waitForStatus(status, "Computing"));
+  QVERIFY2(status->text().contains("cannot be computed") &&
+               status->text().contains("not a closed surface"),
+           qPrintable(status->text()));
+  QVERIFY(doc.problem().isEmpty());  // a valid file: the planner says the rest
+  doc.undoStack()->undo();
+  QCOMPARE(doc.scenario().environment.model, planner::Environment::Model::Gravity);
+  QVERIFY(status->text().isEmpty());
+
+  // A box for the body.
+  QVERIFY(!doc.setPolyhedron("", 2000.0, 0.0, Eigen::Vector3d::Zero()));
+  QVERIFY(!doc.setPolyhedron("crater", 2000.0, 1.0, Eigen::Vector3d::Zero()));  // both
+  QVERIFY(!doc.setPolyhedron("crater", 0.0, 0.0, Eigen::Vector3d::Zero()));     // neither
+  doc.addBox();
+  QVERIFY(doc.setPolyhedron("box", 2000.0, 0.0, Eigen::Vector3d::Zero()));
+  QVERIFY(waitForStatus(status, "Computing"));
+  QVERIFY2(status->text().contains("'box' is a box, not a mesh"), qPrintable(status->text()));
 }
 
 void TestEditor::plannerSettingsMerge() {
