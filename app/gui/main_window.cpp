@@ -191,6 +191,12 @@ void MainWindow::createActions() {
   isoAction_ =
       make(tr("&Isometric"), "actionViewIso", QKeySequence(tr("Ctrl+4")), tr("An isometric view"));
 
+  localDownAction_ =
+      make(tr("Local &Down at the Vehicle"), "actionShowLocalDown", QKeySequence(tr("Ctrl+G")),
+           tr("Show the direction of gravity (with the body's centrifugal term) "
+              "at the vehicle; constant-gravity and polyhedron models only"));
+  localDownAction_->setCheckable(true);
+
   planAction_ = make(tr("&Plan"), "actionPlan", QKeySequence(Qt::Key_F5),
                      tr("Plan the scenario (on a worker thread)"), QStyle::SP_MediaPlay);
   stopAction_ = make(tr("&Stop"), "actionStop", QKeySequence(Qt::Key_Escape),
@@ -226,6 +232,7 @@ void MainWindow::createActions() {
           [this] { view_->setStandardView(widgets::StandardView::Side); });
   connect(isoAction_, &QAction::triggered, this,
           [this] { view_->setStandardView(widgets::StandardView::Iso); });
+  connect(localDownAction_, &QAction::toggled, view_, &widgets::SceneView::setLocalDownShown);
   connect(planAction_, &QAction::triggered, this, &MainWindow::startPlan);
   connect(stopAction_, &QAction::triggered, this, &MainWindow::stopPlan);
   connect(aboutAction_, &QAction::triggered, this, &MainWindow::about);
@@ -351,6 +358,8 @@ void MainWindow::createMenus() {
   viewMenu_->addAction(frontAction_);
   viewMenu_->addAction(sideAction_);
   viewMenu_->addAction(isoAction_);
+  viewMenu_->addSeparator();
+  viewMenu_->addAction(localDownAction_);
   viewMenu_->addSeparator();
   for (QDockWidget* d : docks_) {
     viewMenu_->addAction(d->toggleViewAction());
@@ -480,6 +489,7 @@ void MainWindow::connectDocument() {
     plannerPanel_->setSettings({doc_->scenario().planner, doc_->scenario().horizon});
     updateTitle();
     updatePlanStale();
+    updateActions();
     checkPoses();
   });
   connect(doc_, &widgets::MissionDocument::selectionChanged, this, [this](widgets::ObjectRef ref) {
@@ -705,6 +715,7 @@ void MainWindow::readSettings() {
     });
   }
   lastDirectory_ = s.value("window/lastDirectory").toString();
+  localDownAction_->setChecked(s.value("view/localDown", false).toBool());
 }
 
 void MainWindow::writeSettings() {
@@ -712,6 +723,7 @@ void MainWindow::writeSettings() {
   s.setValue("window/geometry", saveGeometry());
   s.setValue("window/state", saveState());
   s.setValue("window/lastDirectory", lastDirectory_);
+  s.setValue("view/localDown", localDownAction_->isChecked());
 }
 
 // ---- state ----------------------------------------------------------------------------------
@@ -736,6 +748,9 @@ void MainWindow::updateActions() {
   exportPlotsAction_->setEnabled(hasExportablePlan());
   exportCommandsAction_->setEnabled(hasExportablePlan());
   exportTrajectoryAction_->setEnabled(hasExportablePlan());
+  const planner::Environment::Model model = doc_->scenario().environment.model;
+  localDownAction_->setEnabled(model == planner::Environment::Model::Gravity ||
+                               model == planner::Environment::Model::Polyhedron);
   updateTestbedPlan();
 }
 

@@ -200,6 +200,7 @@ class MainWindow : public QMainWindow {
   QAction* frontAction_ = nullptr;
   QAction* sideAction_ = nullptr;
   QAction* isoAction_ = nullptr;
+  QAction* localDownAction_ = nullptr;
   QAction* planAction_ = nullptr;
   QAction* stopAction_ = nullptr;
   QAction* aboutAction_ = nullptr;

@@ -118,6 +118,7 @@ class TestMainWindow : public QObject {
   void unsavedChangesPrompt();
   void planThroughTheGui();
   void screenshotWithAPlan();
+  void localDownFromTheViewMenu();
   void stopKeepsTheBestPlanSoFar();
   void aPlanThatCannotStartSaysWhatToChange();
   void autosaveAndRestore();
@@ -677,6 +678,32 @@ void TestMainWindow::screenshotWithAPlan() {
   QVERIFY2(colours.size() > 50, qPrintable(QString::number(colours.size())));
   QVERIFY(w.exportWindowImage(dir.filePath("window.png")));
   QCOMPARE(QImage(dir.filePath("window.png")).size(), shot.size());
+}
+
+// View ▸ Local Down: only for the models with gravity; it shows the arrow in the view
+// (its direction is tested in the view's suite). The window at its default size with the
+// arrow is left in the temporary directory (docs/polyhedron-gravity.png is that image).
+void TestMainWindow::localDownFromTheViewMenu() {
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  QAction* down = action(&w, "actionShowLocalDown");
+  QVERIFY(down->isCheckable());
+  action(&w, "actionExample_reconfiguration-acsz")->trigger();  // HCW: no down
+  QVERIFY(!down->isEnabled());
+  action(&w, "actionExample_crater-acsz-polyhedron")->trigger();
+  QVERIFY(down->isEnabled());
+  down->setChecked(true);
+  QVERIFY(w.sceneView()->localDownShown());
+  QTRY_VERIFY_WITH_TIMEOUT(w.sceneView()->localGravity().has_value(), 60000);
+  QVERIFY(w.sceneView()->localGravity()->normalized().z() < -0.99);
+  w.findChild<QDockWidget*>("environmentDock")->raise();  // the polyhedron's fields
+  QTest::qWait(300);
+  const QImage shot = w.windowImage();
+  QVERIFY(!shot.isNull());
+  QVERIFY(shot.save(QDir::temp().filePath("cubeplan-local-down-window.png")));
+  down->setChecked(false);
+  QVERIFY(!w.sceneView()->localDownShown());
 }
 
 void TestMainWindow::stopKeepsTheBestPlanSoFar() {
