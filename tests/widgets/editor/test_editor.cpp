@@ -623,11 +623,11 @@ void TestEditor::environmentPanelEdits() {
 }
 
 // Waits for the panel's field build (a worker thread) to report.
-bool waitForStatus(QLabel* status, const QString& not_) {
-  for (int i = 0; i < 600 && status->text().contains(not_); ++i) {
+bool waitForStatus(QLabel* status, const QString& busyText) {
+  for (int i = 0; i < 600 && status->text().contains(busyText); ++i) {
     QTest::qWait(50);
   }
-  return !status->text().contains(not_);
+  return !status->text().contains(busyText);
 }
 
 void TestEditor::environmentPanelPolyhedron() {
