@@ -238,13 +238,23 @@ void SceneView::rebuildStaticGeometry() {
   fitPoints_.clear();
   fitPoints_.push_back(Eigen::Vector3d::Zero());
   if (hasScenario_) {
+    // Obstacles are framed within the mission region: the box around the start, the goal
+    // and the frame origin grown by twice its diagonal (at least 2 m) on every side. A
+    // body much larger than the motion (a 200 m asteroid under a 5 m descent) is framed
+    // by its part near the motion, so the vehicle stays visible.
+    Eigen::AlignedBox3d mission(Eigen::Vector3d::Zero());
+    mission.extend(scenario_.start.x);
+    mission.extend(scenario_.goal.position);
+    const double grow = std::max(2.0, 2.0 * mission.diagonal().norm());
+    const Eigen::AlignedBox3d region(mission.min() - Eigen::Vector3d::Constant(grow),
+                                     mission.max() + Eigen::Vector3d::Constant(grow));
     for (std::size_t i = 0; i < obstacles_.size(); ++i) {
       const scene::ObstacleSpec& o = scenario_.obstacles[i];
       Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
       pose.linear() = o.orientation.toRotationMatrix();
       pose.translation() = o.position;
       for (const Eigen::Vector3d& c : boxCorners(pose, obstacles_[i].localBounds)) {
-        fitPoints_.push_back(c);
+        fitPoints_.push_back(c.cwiseMax(region.min()).cwiseMin(region.max()));
       }
     }
     const Eigen::Vector3d size = scenario_.vehicle.body.size;

@@ -291,8 +291,8 @@ class TestSceneView : public QObject {
         }
       }
       const int r = static_cast<int>(std::ceil(std::max(outline.width(), outline.height()) / 2));
-      // The polyhedron scenes frame a 200 m body: the vehicle is below a pixel there and
-      // only the rest of the picture is checked (framing on the start and goal is open).
+      // Where the vehicle projects below 2 px (a 200 m body framed near a 5 m descent) only
+      // the rest of the picture is checked.
       // In narrow-slot-t10 the start lies behind the slot's upper wall as the default
       // camera sees it: only its plumes show through the slot.
       if (std::max(outline.width(), outline.height()) >= 2.0 && name != "narrow-slot-t10") {
