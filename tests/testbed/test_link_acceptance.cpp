@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -505,16 +506,24 @@ TEST(LinkAcceptance, AnAirTablePlanFlownOpenLoopEndsWithinReplaysToleranceAndThe
   ASSERT_TRUE(
       ground.waitFor([](const GroundStatus& s) { return s.finished; }, std::chrono::seconds(60)));
   const GroundStatus status = ground.status();
-  ground.close();
+  // The source's end can be reported before the STATE of its last step arrives: collect
+  // telemetry until a STATE at or after the end is in (at most 5 s).
   std::optional<State> flown;
-  for (const TelemetryRow& r : ground.takeTelemetry()) {
-    if (r.vehicle == 0 && r.groundUs >= status.streamStartUs &&
-        1e-6 * static_cast<double>(r.groundUs - status.streamStartUs) >=
-            commands->duration() - 1e-9) {
-      flown = r.state;
-      break;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (!flown && std::chrono::steady_clock::now() < deadline) {
+    for (const TelemetryRow& r : ground.takeTelemetry()) {
+      if (r.vehicle == 0 && r.groundUs >= status.streamStartUs &&
+          1e-6 * static_cast<double>(r.groundUs - status.streamStartUs) >=
+              commands->duration() - 1e-9) {
+        flown = r.state;
+        break;
+      }
+    }
+    if (!flown) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
   }
+  ground.close();
   ASSERT_TRUE(flown.has_value());
   const double flownMiss = std::hypot(flown->x - goal.x(), flown->y - goal.y());
   const double vsDirect = std::hypot(flown->x - direct.x, flown->y - direct.y);
