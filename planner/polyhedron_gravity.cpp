@@ -273,16 +273,19 @@ void PolyhedronGravity::node(long long ix, long long iy, long long iz, double a[
   // Another thread is storing the same values: ours are identical, use them.
 }
 
-SmoothGravity PolyhedronGravity::smooth(const Vector3d& x) const {
-  const double h = spacing_;
-  const Vector3d u = x / h;
-  long long i0[3];
-  double basis[3][2][2][3];
+void PolyhedronGravity::cell(const Vector3d& x, long long i0[3], double basis[3][2][2][3]) const {
+  const Vector3d u = x / spacing_;
   for (int d = 0; d < 3; ++d) {
     const double f = std::floor(u[d]);
     i0[d] = static_cast<long long>(f);
-    hermite(u[d] - f, h, basis[d]);
+    hermite(u[d] - f, spacing_, basis[d]);
   }
+}
+
+SmoothGravity PolyhedronGravity::smooth(const Vector3d& x) const {
+  long long i0[3];
+  double basis[3][2][2][3];
+  cell(x, i0, basis);
   double acc[3][10] = {};
   double a[3], g[9];
   for (int corner = 0; corner < 8; ++corner) {
@@ -319,15 +322,9 @@ SmoothGravity PolyhedronGravity::smooth(const Vector3d& x) const {
 }
 
 Vector3d PolyhedronGravity::smoothAcceleration(const Vector3d& x) const {
-  const double h = spacing_;
-  const Vector3d u = x / h;
   long long i0[3];
   double basis[3][2][2][3];
-  for (int d = 0; d < 3; ++d) {
-    const double f = std::floor(u[d]);
-    i0[d] = static_cast<long long>(f);
-    hermite(u[d] - f, h, basis[d]);
-  }
+  cell(x, i0, basis);
   Vector3d out = Vector3d::Zero();
   double a[3], g[9];
   for (int corner = 0; corner < 8; ++corner) {

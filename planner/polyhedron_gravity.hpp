@@ -121,6 +121,9 @@ class PolyhedronGravity {
   template <bool kFull>
   void sums(const Eigen::Vector3d& x, GravitySample& out) const;
   void node(long long ix, long long iy, long long iz, double a[3], double g[9]) const;
+  /// The lattice cell holding x (its lowest corner i0) and the Hermite basis along each
+  /// axis at x, as smooth() and smoothAcceleration() both use them.
+  void cell(const Eigen::Vector3d& x, long long i0[3], double basis[3][2][2][3]) const;
 
   std::vector<Eigen::Vector3d> vertices_;
   std::vector<Face> faces_;

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <map>
 #include <numbers>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,14 @@
 namespace cubeplan::scene::detail {
 
 namespace fs = std::filesystem;
+
+/// A number as messages quote it: shortest text that reads back as the same double.
+inline std::string show(double v) {
+  std::ostringstream s;
+  s.precision(17);
+  s << v;
+  return s.str();
+}
 
 inline constexpr double kDegree = std::numbers::pi / 180.0;
 

@@ -31,13 +31,6 @@ namespace {
 // ---------------------------------------------------------------------------------------
 // Helpers
 
-std::string show(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
-
 // "found …" part of a message.
 std::string found(const json& v) {
   switch (v.type()) {

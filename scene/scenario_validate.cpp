@@ -26,13 +26,6 @@ using planner::InvalidInput;
 
 namespace {
 
-std::string show(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
-
 class Checker {
  public:
   std::vector<ValidationIssue> issues;
