@@ -12,7 +12,6 @@
 #include <QHeaderView>
 #include <QLabel>
 #include <QLineEdit>
-#include <QMessageBox>
 #include <QPainter>
 #include <QProgressBar>
 #include <QPushButton>
@@ -410,11 +409,7 @@ void CalibrationPanel::chooseSaveFolder() {
 
 bool CalibrationPanel::saveTo(const QString& directory) {
   auto fail = [this](const QString& message) {
-    auto* box = new QMessageBox(QMessageBox::Warning, tr("Camera Calibration"), message,
-                                QMessageBox::Ok, this);
-    box->setObjectName("errorMessage");
-    box->setAttribute(Qt::WA_DeleteOnClose);
-    box->open();
+    openWarning(this, tr("Camera Calibration"), message);
     return false;
   };
   if (!shown_ || !shown_->result)
@@ -430,23 +425,6 @@ bool CalibrationPanel::saveTo(const QString& directory) {
   status_->setText(
       tr("Saved %1 and %2").arg(dir.filePath("camera.yml"), dir.filePath("camera_info.yaml")));
   return true;
-}
-
-void CalibrationPanel::showErrors(const std::vector<std::string>& errors) {
-  if (errors.size() <= errorsShown_)
-    return;
-  QStringList lines;
-  for (std::size_t i = errorsShown_; i < errors.size(); ++i)
-    lines << QString::fromStdString(errors[i]);
-  errorsShown_ = errors.size();
-  auto* box = new QMessageBox(QMessageBox::Warning, tr("Camera Calibration"),
-                              lines.size() == 1
-                                  ? lines.front()
-                                  : tr("%1 problems:\n%2").arg(lines.size()).arg(lines.join('\n')),
-                              QMessageBox::Ok, this);
-  box->setObjectName("errorMessage");
-  box->setAttribute(Qt::WA_DeleteOnClose);
-  box->open();
 }
 
 void CalibrationPanel::fillTable(const tb::CalibrationSnapshot& s) {
@@ -481,9 +459,7 @@ void CalibrationPanel::refresh() {
   if (!s || (shown_ && shown_->serial == s->serial))
     return;
   shown_ = s;
-  if (s->errors.size() < errorsShown_)
-    errorsShown_ = 0;
-  showErrors(s->errors);
+  errors_.show(this, tr("Camera Calibration"), s->errors);
 
   // The image on show.
   const bool undistort = undistorted_->isChecked() && s->currentUndistorted;

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "testbed/calibration_session.hpp"
+#include "widgets/testbed/session_errors.hpp"
 
 class QCheckBox;
 class QComboBox;
@@ -102,7 +103,6 @@ class CalibrationPanel : public QWidget {
   void toggleCamera();
   void refresh();
   void fillTable(const testbed::CalibrationSnapshot& s);
-  void showErrors(const std::vector<std::string>& errors);
   void chooseFiles();
   void chooseFolder();
   void chooseSaveFolder();
@@ -130,7 +130,7 @@ class CalibrationPanel : public QWidget {
   QLabel* status_;
 
   std::shared_ptr<const testbed::CalibrationSnapshot> shown_;
-  std::size_t errorsShown_ = 0;
+  SessionErrors errors_;
   std::shared_ptr<std::atomic<bool>> pending_ = std::make_shared<std::atomic<bool>>(false);
   std::unique_ptr<testbed::CalibrationSession> session_;  // last: destroyed (joined) first
 };

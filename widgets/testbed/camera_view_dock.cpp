@@ -9,7 +9,6 @@
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QLineEdit>
-#include <QMessageBox>
 #include <QPainter>
 #include <QPushButton>
 #include <QSpinBox>
@@ -378,9 +377,7 @@ void CameraViewDock::refresh() {
   if (!s || (shown_ && shown_->serial == s->serial))
     return;
   shown_ = s;
-  if (s->errors.size() < errorsShown_)
-    errorsShown_ = 0;
-  showErrors(s->errors);
+  errors_.show(this, tr("Camera View"), s->errors);
 
   cameraLabel_->setText(tr("%1 — %2×%3, fx %4 px")
                             .arg(QString::fromStdString(s->cameraLabel))
@@ -437,23 +434,6 @@ void CameraViewDock::refresh() {
   status_->setText(QString::fromStdString(s->status));
   updateScene();
   emit updated();
-}
-
-void CameraViewDock::showErrors(const std::vector<std::string>& errors) {
-  if (errors.size() <= errorsShown_)
-    return;
-  QStringList lines;
-  for (std::size_t i = errorsShown_; i < errors.size(); ++i)
-    lines << QString::fromStdString(errors[i]);
-  errorsShown_ = errors.size();
-  auto* box = new QMessageBox(QMessageBox::Warning, tr("Camera View"),
-                              lines.size() == 1
-                                  ? lines.front()
-                                  : tr("%1 problems:\n%2").arg(lines.size()).arg(lines.join('\n')),
-                              QMessageBox::Ok, this);
-  box->setObjectName("errorMessage");
-  box->setAttribute(Qt::WA_DeleteOnClose);
-  box->open();
 }
 
 }  // namespace cubeplan::widgets

@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "testbed/camera_view_session.hpp"
+#include "widgets/testbed/session_errors.hpp"
 #include "widgets/view/scene_view.hpp"
 
 class QCheckBox;
@@ -101,7 +102,6 @@ class CameraViewDock : public QDockWidget {
 
  private:
   void refresh();
-  void showErrors(const std::vector<std::string>& errors);
   void updateScene();
 
   LedImageView* image_;
@@ -120,7 +120,7 @@ class CameraViewDock : public QDockWidget {
   QPointer<SceneView> scene_;
 
   std::shared_ptr<const testbed::CameraViewSnapshot> shown_;
-  std::size_t errorsShown_ = 0;
+  SessionErrors errors_;
   std::shared_ptr<std::atomic<bool>> pending_ = std::make_shared<std::atomic<bool>>(false);
   std::unique_ptr<testbed::CameraViewSession> session_;  // last: destroyed (joined) first
 };
