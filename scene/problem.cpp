@@ -62,9 +62,8 @@ std::shared_ptr<const planner::PolyhedronGravity> makePolyhedronGravity(const Sc
   }
 }
 
-ScenarioProblem makePlanningProblem(const Scenario& s) {
-  ScenarioProblem out;
-  planner::PlanningProblem& p = out.problem;
+planner::PlanningProblem missionProblem(const Scenario& s) {
+  planner::PlanningProblem p;
   p.vehicle = s.vehicle.body;
   p.layout = s.vehicle.layout();
   p.environment = s.environment;
@@ -79,6 +78,13 @@ ScenarioProblem makePlanningProblem(const Scenario& s) {
   if (s.horizon.free) {
     p.freeHorizon = planner::HorizonRange{s.horizon.min, s.horizon.max};
   }
+  return p;
+}
+
+ScenarioProblem makePlanningProblem(const Scenario& s) {
+  ScenarioProblem out;
+  out.problem = missionProblem(s);
+  planner::PlanningProblem& p = out.problem;
   p.generator.waypoints = s.planner.waypoints;
   p.generator.controlStep = s.planner.controlStep;
   p.constraints.maxSpeed = s.constraints.maxSpeed;

@@ -21,6 +21,13 @@ struct ScenarioProblem {
   std::vector<std::string> warnings;  ///< e.g. open meshes
 };
 
+/// What the scenario's mission fixes, before any mesh is read: the vehicle, layout,
+/// environment (without a polyhedron field), start and goal (a free goal attitude leaves
+/// goalAttitude at the start attitude), the horizon (a free one as freeHorizon {min, max}
+/// with generator.horizon = its initial guess). makePlanningProblem() starts from it, and
+/// validate() checks the air table's boundary conditions with it. Checks nothing.
+planner::PlanningProblem missionProblem(const Scenario& scenario);
+
 /// Builds the planning problem: layout, environment, start and goal, the horizon (a free
 /// one becomes problem.freeHorizon {min, max} with generator.horizon = its initial guess),
 /// constraints, cost, optimizer settings, and the FCL world with every obstacle (meshes

@@ -10,6 +10,7 @@
 #include "planner/inversion.hpp"
 #include "planner/planar.hpp"
 #include "planner/spline.hpp"
+#include "scene/problem.hpp"
 #include "scene/scenario.hpp"
 #include "scene/scenario_detail.hpp"
 
@@ -255,23 +256,7 @@ void checkAirTable(Checker& k, const Scenario& s) {
       << " m/s exceeds air_table.max_contact_speed = " << a.maxContactSpeed << " m/s";
     k.add("goal.velocity", m.str());
   }
-  k.engine([&] {
-    planner::PlanningProblem p;
-    p.layout = s.vehicle.layout();
-    p.environment = s.environment;
-    p.boundary.start = s.start;
-    p.boundary.goalPosition = s.goal.position;
-    p.boundary.goalVelocity = s.goal.velocity;
-    p.boundary.goalRate = s.goal.angularVelocity;
-    p.goalAttitudeFree = !s.goal.orientation.has_value();
-    if (s.goal.orientation) {
-      p.boundary.goalAttitude = s.goal.orientation->normalized().toRotationMatrix();
-    }
-    if (s.horizon.free) {
-      p.freeHorizon = planner::HorizonRange{s.horizon.min, s.horizon.max};
-    }
-    planner::validatePlanar(p);
-  });
+  k.engine([&] { planner::validatePlanar(missionProblem(s)); });
 }
 
 }  // namespace
