@@ -543,17 +543,22 @@ void requirePlanned(const nlohmann::json& plan, const std::filesystem::path& fil
                               "is '" + status + "', not 'planned': " + why);
 }
 
-}  // namespace
-
-int runReplay(const std::string& dir) {
-  const std::filesystem::path d(dir);
+/// The scenario a plan folder was planned for (plan.json's "scenario", mesh paths relative
+/// to the folder). Throws unless plan.json is a CubePlan plan file whose status is planned.
+scene::LoadResult readPlannedScenario(const std::filesystem::path& d) {
   const nlohmann::json plan = nlohmann::json::parse(readText(d / "plan.json"), nullptr, false);
   if (plan.is_discarded() || !plan.contains("scenario")) {
     throw planner::InvalidInput((d / "plan.json").string(), "is not a CubePlan plan file");
   }
   requirePlanned(plan, d / "plan.json");
-  const scene::LoadResult loaded =
-      scene::parseScenario(plan["scenario"].dump(), (d / "plan.json").string(), d.string());
+  return scene::parseScenario(plan["scenario"].dump(), (d / "plan.json").string(), d.string());
+}
+
+}  // namespace
+
+int runReplay(const std::string& dir) {
+  const std::filesystem::path d(dir);
+  const scene::LoadResult loaded = readPlannedScenario(d);
   const scene::Scenario& s = loaded.scenario;
   // First trajectory row: the state the plan starts from.
   const planner::TrajectoryRows traj =
@@ -619,13 +624,7 @@ int runReplay(const std::string& dir) {
 
 int runCheck(const std::string& dir) {
   const std::filesystem::path d(dir);
-  const nlohmann::json plan = nlohmann::json::parse(readText(d / "plan.json"), nullptr, false);
-  if (plan.is_discarded() || !plan.contains("scenario")) {
-    throw planner::InvalidInput((d / "plan.json").string(), "is not a CubePlan plan file");
-  }
-  requirePlanned(plan, d / "plan.json");
-  const scene::LoadResult loaded =
-      scene::parseScenario(plan["scenario"].dump(), (d / "plan.json").string(), d.string());
+  const scene::LoadResult loaded = readPlannedScenario(d);
   const planner::CcsdsFrame frame = planner::ccsdsFrameFor(loaded.scenario.environment.model);
   const std::string csvPath = (d / "trajectory.csv").string();
   const planner::TrajectoryRows rows = planner::parseTrajectoryCsv(readText(csvPath), csvPath);

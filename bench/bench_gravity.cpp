@@ -14,9 +14,9 @@
 #include "planner/inversion.hpp"
 #include "planner/metrics.hpp"
 #include "planner/polyhedron_gravity.hpp"
-#include "planner/so3.hpp"
 #include "scene/problem.hpp"
 #include "scene/scenario.hpp"
+#include "waypoint_pool.hpp"
 
 namespace cp = cubeplan::planner;
 
@@ -91,26 +91,15 @@ void BM_SampleEvaluationInField(benchmark::State& state) {
   opt.horizon = 300.0;
   opt.waypoints = 4;
   const cp::TrajectoryGenerator gen(cp::Vehicle{}, env, cp::ThrusterLayout::acsPlusZ(), bc, opt);
-  std::mt19937_64 rng(1);
-  std::normal_distribution<double> n;
-  std::vector<Eigen::Matrix3Xd> positions(64);
-  std::vector<std::vector<Eigen::Matrix3d>> attitudes(64);
-  for (int s = 0; s < 64; ++s) {
-    gen.straightLineWaypoints(positions[s], attitudes[s]);
-    for (int i = 0; i < 4; ++i) {
-      positions[s].col(i) += 0.3 * Eigen::Vector3d(n(rng), n(rng), n(rng));
-      attitudes[s][i] =
-          attitudes[s][i] * cp::so3::exp(0.3 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
-    }
-  }
+  const cubeplan::bench::WaypointPool pool(gen, 64);
   cp::Motion motion;
   cp::SampledTrajectory traj;
   for (int s = 0; s < 64; ++s) {  // fill the lattice first
-    gen.generate(positions[s], attitudes[s], motion, traj);
+    gen.generate(pool.positions[s], pool.attitudes[s], motion, traj);
   }
   std::size_t k = 0;
   for (auto _ : state) {
-    gen.generate(positions[k % 64], attitudes[k % 64], motion, traj);
+    gen.generate(pool.positions[k % pool.size()], pool.attitudes[k % pool.size()], motion, traj);
     benchmark::DoNotOptimize(cp::computeMetrics(gen, traj));
     ++k;
   }

@@ -3,11 +3,10 @@
 #include <benchmark/benchmark.h>
 
 #include <numbers>
-#include <random>
 
 #include "planner/inversion.hpp"
 #include "planner/metrics.hpp"
-#include "planner/so3.hpp"
+#include "waypoint_pool.hpp"
 
 namespace cp = cubeplan::planner;
 
@@ -21,26 +20,13 @@ void evaluateSample(benchmark::State& state, const cp::ThrusterLayout& layout) {
   opt.waypoints = 4;
   opt.controlStep = 0.5;
   const cp::TrajectoryGenerator gen(cp::Vehicle{}, cp::Environment::hcw(), layout, bc, opt);
-  std::mt19937_64 rng(1);
-  std::normal_distribution<double> n;
-  // A pool of random waypoint sets, cycled through, so the branch predictor and the
-  // allocation fast path see varied inputs.
-  std::vector<Eigen::Matrix3Xd> positions(64);
-  std::vector<std::vector<Eigen::Matrix3d>> attitudes(64);
-  for (int s = 0; s < 64; ++s) {
-    gen.straightLineWaypoints(positions[s], attitudes[s]);
-    for (int i = 0; i < 4; ++i) {
-      positions[s].col(i) += 0.3 * Eigen::Vector3d(n(rng), n(rng), n(rng));
-      attitudes[s][i] =
-          attitudes[s][i] * cp::so3::exp(0.3 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
-    }
-  }
+  const cubeplan::bench::WaypointPool pool(gen, 64);
   cp::Motion motion;
   cp::SampledTrajectory traj;
   std::size_t k = 0;
   double sink = 0.0;
   for (auto _ : state) {
-    gen.generate(positions[k % 64], attitudes[k % 64], motion, traj);
+    gen.generate(pool.positions[k % pool.size()], pool.attitudes[k % pool.size()], motion, traj);
     const cp::Metrics m = cp::computeMetrics(gen, traj);
     sink += m.deltaV;
     ++k;

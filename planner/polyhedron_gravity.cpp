@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <mutex>
 
 #include "planner/errors.hpp"
@@ -50,6 +51,11 @@ void hermite(double t, double h, double out[2][2][3]) {
   out[1][1][1] = 3.0 * t2 - 2.0 * t;
   out[1][1][2] = (6.0 * t - 2.0) * ih;
 }
+
+// A point is on an edge when the sum of its distances to the edge's ends exceeds the
+// edge's length e by at most this fraction of it: about 25 rounding units of e. A point d
+// off the edge's midpoint exceeds it by 2d²/e (d = 1e-6 e: 2e-12 e).
+constexpr double kOnEdge = 1e-14;
 
 // Derivative orders (x, y, z) of the interpolant that smooth() needs: value, gradient,
 // Hessian.
@@ -181,8 +187,15 @@ void PolyhedronGravity::sums(const Vector3d& x, GravitySample& out) const {
   Vector3d acc = Vector3d::Zero();
   Matrix3d grad = Matrix3d::Zero();
   double pot = 0.0, omegaSum = 0.0;
+  bool onEdge = false;
   for (const Edge& e : edges_) {
     const double s = rn[e.i] + rn[e.j];
+    if (!(s - e.length > kOnEdge * e.length)) {
+      // x on the edge (within rounding): E r = 0 there (E's columns are normal to the
+      // edge), so the edge adds nothing to a or U in the limit, and L → ∞ makes ∇a unbounded.
+      onEdge = true;
+      continue;
+    }
     const double L = std::log((s + e.length) / (s - e.length));
     const Vector3d Er = e.E * r[e.i];
     acc -= L * Er;
@@ -211,6 +224,9 @@ void PolyhedronGravity::sums(const Vector3d& x, GravitySample& out) const {
   if constexpr (kFull) {
     out.potential = 0.5 * gRho_ * pot;
     out.gradient = gRho_ * grad;
+    if (onEdge) {
+      out.gradient.setConstant(std::numeric_limits<double>::quiet_NaN());
+    }
     out.laplacian = -gRho_ * omegaSum;
   }
 }
@@ -255,9 +271,23 @@ void PolyhedronGravity::node(long long ix, long long iy, long long iz, double a[
     std::copy(n.g, n.g + 9, g);
     return;
   }
-  const GravitySample s =
-      evaluate(Vector3d(static_cast<double>(ix), static_cast<double>(iy), static_cast<double>(iz)) *
-               spacing_);
+  const Vector3d at =
+      Vector3d(static_cast<double>(ix), static_cast<double>(iy), static_cast<double>(iz)) *
+      spacing_;
+  GravitySample s = evaluate(at);
+  // A node on an edge or vertex of the mesh (a mesh with vertices on round coordinates
+  // puts them on the lattice) has no gradient (it is unbounded there): such a node holds
+  // the secant slopes of a across its neighbours half a cell away, which the Hermite
+  // cells on either side interpolate without overshoot.
+  if (!s.gradient.allFinite()) {
+    const double d = 0.5 * spacing_;
+    for (int j = 0; j < 3; ++j) {
+      s.gradient.col(j) =
+          (acceleration(at + d * Vector3d::Unit(j)) - acceleration(at - d * Vector3d::Unit(j))) /
+          (2.0 * d);
+    }
+    s.gradient = 0.5 * (s.gradient + s.gradient.transpose()).eval();
+  }
   for (int i = 0; i < 3; ++i) {
     a[i] = s.acceleration[i];
     for (int j = 0; j < 3; ++j) {

@@ -78,7 +78,10 @@ class PolyhedronGravity {
   /// G = 6.67430e-11 m³/(kg s²) (CODATA 2018).
   static constexpr double kGravitationalConstant = 6.67430e-11;
 
-  /// The exact Werner–Scheeres field at x (frame axes).
+  /// The exact Werner–Scheeres field at x (frame axes). On an edge or vertex of the mesh
+  /// (within rounding) a and U are their limits there and the gradient, which is
+  /// unbounded, is NaN; smooth() gives such a lattice node the secant slopes of a over
+  /// ±h/2.
   GravitySample evaluate(const Eigen::Vector3d& x) const;
   /// The acceleration alone (the same sums without the potential and gradient).
   Eigen::Vector3d acceleration(const Eigen::Vector3d& x) const;

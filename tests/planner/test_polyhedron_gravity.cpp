@@ -227,6 +227,48 @@ TEST(PolyhedronGravity, CachedFieldIsCloseAndSelfConsistent) {
   EXPECT_GT(g.cachedNodes(), 0U);
 }
 
+// A mesh with vertices on round coordinates puts lattice nodes on its edges and vertices,
+// where ∇a is unbounded (a planning sample near such a body used to get NaN gravity and
+// stop the optimizer). The exact field there is its limit (a finite, ∇a NaN); the cached
+// field, whose nodes there hold secant slopes, stays finite and close to it.
+TEST(PolyhedronGravity, EdgesAndVerticesOnTheLattice) {
+  const cp::PolyhedronGravity g = make(ct::box(Vector3d(-1, -1, -1), Vector3d(1, 1, 1)));
+  const double gRho = kG * kDensity;
+  for (const Vector3d& p : {Vector3d(1, 1, 1), Vector3d(1, 1, 0.5), Vector3d(-1, 0.25, 1)}) {
+    const cp::GravitySample s = g.evaluate(p);
+    ASSERT_TRUE(s.acceleration.allFinite()) << p.transpose();
+    EXPECT_TRUE(std::isfinite(s.potential));
+    EXPECT_FALSE(s.gradient.allFinite());
+    // Continuous: 1e-9 m away, a moves by at most ‖∇a‖ 1e-9 m, and ‖∇a‖ is at most about
+    // Gρ Σ ‖E_e‖ ln(2 e/1e-9) over the three edges at a corner (< 100 Gρ) there.
+    const Vector3d off = p + 1e-9 * Vector3d(0.3, 0.5, 0.8).normalized();
+    EXPECT_LT((s.acceleration - g.acceleration(off)).norm(), 100.0 * gRho * 1e-9) << p.transpose();
+  }
+  // Points from 2 to 20 cm outside the box next to its edges and corners: every cell
+  // there has nodes on an edge.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> along(-1.0, 1.0), out(0.02, 0.2);
+  double worst = 0.0, scale = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    Vector3d x(along(rng), along(rng), along(rng));
+    const int free = k % 3;  // the edge runs along this axis
+    for (int d = 0; d < 3; ++d) {
+      if (d != free || k % 7 == 0) {  // every 7th point near a corner
+        x[d] = (x[d] < 0 ? -1.0 : 1.0) * (1.0 + out(rng));
+      }
+    }
+    const cp::SmoothGravity s = g.smooth(x);
+    ASSERT_TRUE(s.acceleration.allFinite() && s.jacobian.allFinite()) << x.transpose();
+    const Vector3d exact = g.acceleration(x);
+    worst = std::max(worst, (s.acceleration - exact).norm());
+    scale = std::max(scale, exact.norm());
+  }
+  std::printf("cached field next to edges: worst error %.3g of %.3g m/s^2\n", worst, scale);
+  // Cells that straddle an edge interpolate a field whose gradient is unbounded there:
+  // the same box moved off the lattice (no node on an edge) gives 1.7 % here, these 3.8 %.
+  EXPECT_LT(worst, 5e-2 * scale);
+}
+
 // The cache filled from several threads gives the values one thread gives.
 TEST(PolyhedronGravity, CacheIsThreadSafeAndDeterministic) {
   const ct::Polyhedron p = ct::icosphere(2, 5.0);
