@@ -326,7 +326,7 @@ void TrajectoryGenerator::generate(const Eigen::Ref<const Eigen::Matrix3Xd>& pos
   if (!both) {
     return;
   }
-  auto torqueIntegral = [this](const SampledTrajectory& s) {
+  auto torqueIntegral = [](const SampledTrajectory& s) {
     double sum = 0.0;
     for (std::size_t k = 1; k < s.points.size(); ++k) {
       sum += 0.5 * (s.points[k].wrench.torque.norm() + s.points[k - 1].wrench.torque.norm()) *
