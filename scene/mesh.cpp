@@ -183,6 +183,41 @@ std::string glbContainerProblem(std::span<const std::uint8_t> b) {
   return {};
 }
 
+/// Whether `b` starts with "ply" in any case: assimp's PLY importer reads nothing else.
+bool hasPlyMagic(std::span<const std::uint8_t> b) {
+  return b.size() >= 3 && std::tolower(b[0]) == 'p' && std::tolower(b[1]) == 'l' &&
+         std::tolower(b[2]) == 'y';
+}
+
+/// Whether a line (the text after a line feed) is a PLY header's `end_header` line: the
+/// keyword followed by white space or the end.
+bool isPlyHeaderEnd(std::string_view line) {
+  constexpr std::string_view kEnd = "end_header";
+  return line.starts_with(kEnd) &&
+         (line.size() == kEnd.size() ||
+          std::isspace(static_cast<unsigned char>(line[kEnd.size()])) != 0);
+}
+
+constexpr const char* kPlyWithoutEnd = "PLY header has no end_header line";
+
+/// A PLY file whose header has no `end_header` line: assimp 5.2's header parser reads
+/// line after line until it finds one and does not stop at the end of the data, so the
+/// import never returns (found by fuzz_mesh: tests/data/fuzz/ply-no-end-header.ply).
+/// Returns the problem, or empty (also for bytes that are not PLY).
+std::string plyHeaderProblem(std::span<const std::uint8_t> b) {
+  if (!hasPlyMagic(b)) {
+    return {};
+  }
+  const std::string_view text(reinterpret_cast<const char*>(b.data()), b.size());
+  for (std::size_t at = text.find('\n'); at != std::string_view::npos;
+       at = text.find('\n', at + 1)) {
+    if (isPlyHeaderEnd(text.substr(at + 1))) {
+      return {};
+    }
+  }
+  return kPlyWithoutEnd;
+}
+
 /// Whether assimp reads `bytes` with its OFF importer: the name ends in ".off" (any case), or
 /// the first token is an OFF keyword ([ST][C][N][4][n]OFF).
 bool looksLikeOff(std::span<const std::uint8_t> b, const std::string& extension) {
@@ -459,6 +494,18 @@ MeshImport importMesh(const std::string& path, double scale, const MeshLimits& l
         throw MeshError(path, "cannot read mesh: " + problem);
       }
     }
+    // PLY: the header must end (see plyHeaderProblem); read lines up to its end_header.
+    if (hasPlyMagic(std::span(reinterpret_cast<const std::uint8_t*>(head.data()), got))) {
+      in.clear();
+      in.seekg(0);
+      bool ended = false;
+      for (std::string line; !ended && std::getline(in, line);) {
+        ended = isPlyHeaderEnd(line);
+      }
+      if (!ended) {
+        throw MeshError(path, std::string("cannot read mesh: ") + kPlyWithoutEnd);
+      }
+    }
   }
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFile(path, kImportFlags);
@@ -479,6 +526,9 @@ MeshImport importMeshFromMemory(std::span<const std::uint8_t> bytes, const std::
     if (const std::string problem = offHeaderProblem(bytes, limits); !problem.empty()) {
       throw MeshError(name, "cannot read mesh: " + problem);
     }
+  }
+  if (const std::string problem = plyHeaderProblem(bytes); !problem.empty()) {
+    throw MeshError(name, "cannot read mesh: " + problem);
   }
   Assimp::Importer importer;
   const aiScene* scene =

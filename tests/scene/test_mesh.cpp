@@ -359,6 +359,38 @@ TEST(ImportMesh, FuzzRegressionGlbDeclaredLengthIsChecked) {
   }
 }
 
+// Found by fuzz_mesh: a PLY file whose header has no end_header line (garbled into
+// "\xefend_header") kept assimp 5.2 reading forever. It is refused before assimp reads,
+// from a file and from memory whatever the format hint; a header that ends still imports.
+TEST(ImportMesh, FuzzRegressionPlyWithoutEndHeaderIsRefused) {
+  const std::string path = data("fuzz/ply-no-end-header.ply");
+  expectMeshError(path, "cannot read mesh: PLY header has no end_header line");
+  std::ifstream in(path, std::ios::binary);
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                        std::istreambuf_iterator<char>());
+  for (const char* hint : {"ply", "stl", "obj"}) {
+    try {
+      (void)cubeplan::scene::importMeshFromMemory(bytes, hint, "upload.ply");
+      ADD_FAILURE() << "accepted with hint " << hint;
+    } catch (const MeshError& e) {
+      EXPECT_EQ(std::string(e.what()),
+                "upload.ply: cannot read mesh: PLY header has no end_header line");
+    }
+  }
+  const std::string cube =
+      "PLY\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\n";
+  EXPECT_THROW((void)cubeplan::scene::importMeshFromMemory(bytesOf(cube), "ply", "upload.ply"),
+               MeshError);
+  const MeshImport tri = cubeplan::scene::importMeshFromMemory(
+      bytesOf("ply\r\nformat ascii 1.0\r\nelement vertex 3\r\nproperty float x\r\n"
+              "property float y\r\nproperty float z\r\nelement face 1\r\n"
+              "property list uchar int vertex_indices\r\nend_header\r\n0 0 0\r\n1 0 0\r\n"
+              "0 1 0\r\n3 0 1 2\r\n"),
+      "ply", "upload.ply");
+  EXPECT_EQ(tri.mesh.triangles.size(), 1U);
+}
+
 TEST(ImportMesh, UnknownFormatIsRejected) {
   expectMeshError(data("README.md"), "cannot read mesh: ");
 }
