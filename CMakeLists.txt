@@ -17,6 +17,16 @@ option(CUBEPLAN_WERROR "Treat warnings as errors" OFF)
 option(CUBEPLAN_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 option(CUBEPLAN_TSAN "Build with ThreadSanitizer" OFF)
 
+# Links with lld (Debian's `lld`, installed by packaging/install-deps.sh) when the compiler
+# can use it: the executables carry large debug sections (up to 270 MB with -g), and lld
+# links the desktop application's test in a quarter of GNU ld's CPU time
+# (docs/reliability.md, "CI"). Without lld the system linker is used.
+include(CheckLinkerFlag)
+check_linker_flag(CXX -fuse-ld=lld CUBEPLAN_HAVE_LLD)
+if(CUBEPLAN_HAVE_LLD)
+  add_link_options(-fuse-ld=lld)
+endif()
+
 add_library(cubeplan_warnings INTERFACE)
 target_compile_options(cubeplan_warnings INTERFACE -Wall -Wextra -Wpedantic)
 if(CUBEPLAN_WERROR)

@@ -11,7 +11,7 @@ packages=(
   qt6-base-dev libqt6opengl6-dev qt6-charts-dev qt6-svg-dev libgl-dev
   xvfb xauth fonts-dejavu-core
   libopencv-dev libmrpt-comms-dev libmrpt-poses-dev libssl-dev zlib1g-dev
-  clang libfuzzer-14-dev libclang-rt-14-dev
+  clang lld libfuzzer-14-dev libclang-rt-14-dev
 )
 
 missing=()
