@@ -136,6 +136,32 @@ namespace {
 constexpr unsigned kImportFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                                   aiProcess_PreTransformVertices | aiProcess_ValidateDataStructure;
 
+/// The second half of an import: `scene` was read with aiProcess_ValidateDataStructure
+/// only. Each mesh's primitive types are recomputed from its faces, then the other steps
+/// run. assimp's triangulation asserts (abort(), in Debian's build) when a mesh says it
+/// holds polygons and none of its faces has more than three corners, which its PLY
+/// importer can report for a malformed face list (found by fuzz_mesh:
+/// tests/data/fuzz/ply-polygon-flag.ply); the validation step checks each face against
+/// the flags but not the flags against the faces.
+const aiScene* postProcess(Assimp::Importer& importer, const aiScene* scene) {
+  if (scene == nullptr) {
+    return nullptr;
+  }
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    aiMesh* mesh = scene->mMeshes[m];
+    unsigned types = 0;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const unsigned n = mesh->mFaces[f].mNumIndices;
+      types |= n == 1   ? aiPrimitiveType_POINT
+               : n == 2 ? aiPrimitiveType_LINE
+               : n == 3 ? aiPrimitiveType_TRIANGLE
+                        : aiPrimitiveType_POLYGON;
+    }
+    mesh->mPrimitiveTypes = types;
+  }
+  return importer.ApplyPostProcessing(kImportFlags);
+}
+
 void checkScale(const std::string& name, double scale) {
   if (!std::isfinite(scale) || !(scale > 0.0)) {
     throw MeshError(name, "scale must be finite and positive, got " + show(scale));
@@ -508,7 +534,8 @@ MeshImport importMesh(const std::string& path, double scale, const MeshLimits& l
     }
   }
   Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(path, kImportFlags);
+  const aiScene* scene =
+      postProcess(importer, importer.ReadFile(path, aiProcess_ValidateDataStructure));
   return convertScene(scene, importer, path, scale, limits);
 }
 
@@ -531,8 +558,9 @@ MeshImport importMeshFromMemory(std::span<const std::uint8_t> bytes, const std::
     throw MeshError(name, "cannot read mesh: " + problem);
   }
   Assimp::Importer importer;
-  const aiScene* scene =
-      importer.ReadFileFromMemory(bytes.data(), bytes.size(), kImportFlags, formatHint.c_str());
+  const aiScene* scene = postProcess(
+      importer, importer.ReadFileFromMemory(bytes.data(), bytes.size(),
+                                            aiProcess_ValidateDataStructure, formatHint.c_str()));
   return convertScene(scene, importer, name, scale, limits);
 }
 

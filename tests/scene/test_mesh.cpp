@@ -391,6 +391,33 @@ TEST(ImportMesh, FuzzRegressionPlyWithoutEndHeaderIsRefused) {
   EXPECT_EQ(tri.mesh.triangles.size(), 1U);
 }
 
+// Found by fuzz_mesh: a malformed ASCII PLY whose mesh assimp 5.2 marks as holding
+// polygons while no face has more than three corners; assimp's triangulation then failed
+// an assertion and aborted the process. The primitive types are recomputed from the faces
+// before triangulation: the file imports or is refused, from a file and from memory.
+TEST(ImportMesh, FuzzRegressionPlyPolygonFlagDoesNotAbort) {
+  const std::string path = data("fuzz/ply-polygon-flag.ply");
+  std::ifstream in(path, std::ios::binary);
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                        std::istreambuf_iterator<char>());
+  const auto check = [](const auto& import) {
+    try {
+      const MeshImport r = import();
+      ASSERT_FALSE(r.mesh.triangles.empty());
+      for (const Eigen::Vector3i& t : r.mesh.triangles) {
+        for (int k = 0; k < 3; ++k) {
+          EXPECT_GE(t[k], 0);
+          EXPECT_LT(static_cast<std::size_t>(t[k]), r.mesh.vertices.size());
+        }
+      }
+    } catch (const MeshError&) {
+      // refused with a message: also what a user may get
+    }
+  };
+  check([&] { return importMesh(path); });
+  check([&] { return cubeplan::scene::importMeshFromMemory(bytes, "ply", "upload.ply"); });
+}
+
 TEST(ImportMesh, UnknownFormatIsRejected) {
   expectMeshError(data("README.md"), "cannot read mesh: ");
 }
