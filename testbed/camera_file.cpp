@@ -345,7 +345,11 @@ namespace {
 ///   bound, so deep nesting would overflow the stack);
 /// - anything but blank lines and comments after a document end marker ("..." at the
 ///   start of a line), or a second "---" document: a camera file is one YAML document,
-///   and OpenCV 4.6's parser loops forever on a second document that starts with '-'.
+///   and OpenCV 4.6's parser loops forever on a second document that starts with '-';
+/// - a directive line ('%') other than a `%YAML` directive on the first line: OpenCV
+///   writes that one only (ROS files have none), and OpenCV 4.6's parser loops forever
+///   on a '%' line after the document start (found by fuzz_calibration_yaml:
+///   tests/data/fuzz/camera-directive-after-start.yml).
 constexpr std::size_t kMaxCameraFileBytes = 64 * 1024;
 constexpr int kMaxCameraFileNesting = 8;
 
@@ -393,6 +397,9 @@ void checkCameraText(const std::string& text, const std::string& path) {
     const std::size_t first = l.find_first_not_of(" \t\r");
     if (first == std::string::npos || l[first] == '#')
       continue;
+    if (l[first] == '%' && !(line == 1 && l.rfind("%YAML", 0) == 0))
+      throw CameraFileError(path, "line " + std::to_string(line) +
+                                      ": a YAML directive other than %YAML on the first line");
     const bool isStart = l.rfind("---", 0) == 0;
     const bool isEnd = l.rfind("...", 0) == 0;
     if (ended || (isStart && (content || starts > 0)))

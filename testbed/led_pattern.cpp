@@ -187,6 +187,13 @@ std::vector<LedVehicle> parseLedPatterns(const std::string& text, const std::str
     throw LedPatternError(
         source + ":" + std::to_string(line) + ":" + std::to_string(offset - lineStart + 1), "",
         "invalid JSON: " + detail);
+  } catch (const json::exception& e) {
+    // The parser's other refusal: a number outside double's range (out_of_range 406),
+    // which carries no position (found by fuzz_leds: tests/data/fuzz/leds-number-overflow.json).
+    std::string detail = e.what();
+    if (const auto bracket = detail.find("] "); bracket != std::string::npos)
+      detail = detail.substr(bracket + 2);
+    throw LedPatternError(source, "", "invalid JSON: " + detail);
   }
   if (!doc.is_object())
     throw LedPatternError(source, "(top level)", "expected an object, found " + typeName(doc));

@@ -294,6 +294,29 @@ TEST(CameraFile, FuzzRegressionSecondDocumentIsRefusedBeforeOpenCv) {
                tb::CameraFileError);
 }
 
+// Found by fuzz_calibration_yaml: a '%' directive line after "--- %YAML:1.0" kept OpenCV
+// 4.6's FileStorage::open busy for ever. Directives other than a first-line %YAML are
+// refused before OpenCV parses the text; the first-line directive OpenCV writes stays.
+TEST(CameraFile, FuzzRegressionDirectiveAfterStartIsRefusedBeforeOpenCv) {
+  const std::string path =
+      std::string(CUBEPLAN_TEST_DATA) + "/fuzz/camera-directive-after-start.yml";
+  try {
+    (void)tb::readCameraFile(path);
+    FAIL() << "accepted";
+  } catch (const tb::CameraFileError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ": line 3: a YAML directive other than %YAML on the first line");
+  }
+  EXPECT_THROW((void)tb::parseCameraFile("%YAML:1.0\n--- %YAML:1.0\n%---\nx: 1\n", "d.yml"),
+               tb::CameraFileError);
+  EXPECT_THROW((void)tb::parseCameraFile("%TAG ! tag:x\nimage_width: 2\n", "t.yml"),
+               tb::CameraFileError);
+  std::ifstream in(std::string(CUBEPLAN_TEST_DATA) + "/vpe/camera.yml");
+  const std::string camera((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_EQ(camera.rfind("%YAML", 0), 0U);
+  EXPECT_EQ(tb::parseCameraFile(camera, "ok.yml").width, 640);
+}
+
 // What cannot be a camera file is refused by its shape before OpenCV parses it, naming
 // the line: a control character, collections nested deeper than 8, more than 64 KiB.
 TEST(CameraFile, TextThatCannotBeACameraFileIsRefusedBeforeOpenCv) {

@@ -107,3 +107,19 @@ TEST(LedPattern, RefusesTwoVehiclesWithTheSamePattern) {
       {"name": "a", "leds": [[0,0,0],[0.1,0,0],[0,0.07,0],[0.02,0.03,0.08]]}]})"),
             "leds.json: vehicles[1].name: vehicle 'a' is named twice");
 }
+
+// Found by fuzz_leds: a number beyond double's range made nlohmann::json throw
+// out_of_range, which escaped parseLedPatterns (std::terminate in the fuzzer; not the
+// file error the command line and the camera view report). It is an invalid-JSON refusal.
+TEST(LedPattern, FuzzRegressionNumberOverflowIsRefused) {
+  const std::string path = std::string(CUBEPLAN_TEST_DATA) + "/fuzz/leds-number-overflow.json";
+  try {
+    tb::loadLedPatterns(path);
+    ADD_FAILURE() << "accepted";
+  } catch (const tb::LedPatternError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": invalid JSON: number overflow parsing '5E50000'");
+  }
+  EXPECT_EQ(
+      refusal(R"({"cubeplan_leds": 1, "vehicles": [{"name": "a", "leds": [[0, 0, 1e400]]}]})"),
+      "leds.json: invalid JSON: number overflow parsing '1e400'");
+}
