@@ -349,7 +349,11 @@ namespace {
 /// - a directive line ('%') other than a `%YAML` directive on the first line: OpenCV
 ///   writes that one only (ROS files have none), and OpenCV 4.6's parser loops forever
 ///   on a '%' line after the document start (found by fuzz_calibration_yaml:
-///   tests/data/fuzz/camera-directive-after-start.yml).
+///   tests/data/fuzz/camera-directive-after-start.yml);
+/// - a line that starts with '-' (a top-level sequence item) other than the "---" marker:
+///   both formats are maps at the top level, and OpenCV 4.6's parser loops forever on
+///   such a line after a top-level scalar (found by fuzz_calibration_yaml:
+///   tests/data/fuzz/camera-top-level-sequence.yml).
 constexpr std::size_t kMaxCameraFileBytes = 64 * 1024;
 constexpr int kMaxCameraFileNesting = 8;
 
@@ -405,6 +409,9 @@ void checkCameraText(const std::string& text, const std::string& path) {
     if (ended || (isStart && (content || starts > 0)))
       throw CameraFileError(path, "line " + std::to_string(line) +
                                       ": a second YAML document (a camera file holds one)");
+    if (l[0] == '-' && !isStart)
+      throw CameraFileError(path, "line " + std::to_string(line) +
+                                      ": a top-level sequence item (a camera file is a map)");
     if (isStart)
       ++starts;
     else if (isEnd)

@@ -317,6 +317,21 @@ TEST(CameraFile, FuzzRegressionDirectiveAfterStartIsRefusedBeforeOpenCv) {
   EXPECT_EQ(tb::parseCameraFile(camera, "ok.yml").width, 640);
 }
 
+// Found by fuzz_calibration_yaml: a line starting with '-' after a top-level scalar (no
+// "%YAML" header, so the ROS form) kept OpenCV 4.6's FileStorage::open busy for ever.
+// Both formats are maps at the top level: such a line is refused before OpenCV parses.
+TEST(CameraFile, FuzzRegressionTopLevelSequenceIsRefusedBeforeOpenCv) {
+  const std::string path = std::string(CUBEPLAN_TEST_DATA) + "/fuzz/camera-top-level-sequence.yml";
+  try {
+    (void)tb::readCameraFile(path);
+    FAIL() << "accepted";
+  } catch (const tb::CameraFileError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ": line 3: a top-level sequence item (a camera file is a map)");
+  }
+  EXPECT_THROW((void)tb::parseCameraFile("image_width: 2\n- 1\n", "s.yml"), tb::CameraFileError);
+}
+
 // What cannot be a camera file is refused by its shape before OpenCV parses it, naming
 // the line: a control character, collections nested deeper than 8, more than 64 KiB.
 TEST(CameraFile, TextThatCannotBeACameraFileIsRefusedBeforeOpenCv) {
