@@ -136,6 +136,32 @@ namespace {
 constexpr unsigned kImportFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                                   aiProcess_PreTransformVertices | aiProcess_ValidateDataStructure;
 
+/// The second half of an import: `scene` was read with aiProcess_ValidateDataStructure
+/// only. Each mesh's primitive types are recomputed from its faces, then the other steps
+/// run. assimp's triangulation asserts (abort(), in Debian's build) when a mesh says it
+/// holds polygons and none of its faces has more than three corners, which its PLY
+/// importer can report for a malformed face list (found by fuzz_mesh:
+/// tests/data/fuzz/ply-polygon-flag.ply); the validation step checks each face against
+/// the flags but not the flags against the faces.
+const aiScene* postProcess(Assimp::Importer& importer, const aiScene* scene) {
+  if (scene == nullptr) {
+    return nullptr;
+  }
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    aiMesh* mesh = scene->mMeshes[m];
+    unsigned types = 0;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const unsigned n = mesh->mFaces[f].mNumIndices;
+      types |= n == 1   ? aiPrimitiveType_POINT
+               : n == 2 ? aiPrimitiveType_LINE
+               : n == 3 ? aiPrimitiveType_TRIANGLE
+                        : aiPrimitiveType_POLYGON;
+    }
+    mesh->mPrimitiveTypes = types;
+  }
+  return importer.ApplyPostProcessing(kImportFlags);
+}
+
 void checkScale(const std::string& name, double scale) {
   if (!std::isfinite(scale) || !(scale > 0.0)) {
     throw MeshError(name, "scale must be finite and positive, got " + show(scale));
@@ -181,6 +207,41 @@ std::string glbContainerProblem(std::span<const std::uint8_t> b) {
     at += 8 + length;
   }
   return {};
+}
+
+/// Whether `b` starts with "ply" in any case: assimp's PLY importer reads nothing else.
+bool hasPlyMagic(std::span<const std::uint8_t> b) {
+  return b.size() >= 3 && std::tolower(b[0]) == 'p' && std::tolower(b[1]) == 'l' &&
+         std::tolower(b[2]) == 'y';
+}
+
+/// Whether a line (the text after a line feed) is a PLY header's `end_header` line: the
+/// keyword followed by white space or the end.
+bool isPlyHeaderEnd(std::string_view line) {
+  constexpr std::string_view kEnd = "end_header";
+  return line.starts_with(kEnd) &&
+         (line.size() == kEnd.size() ||
+          std::isspace(static_cast<unsigned char>(line[kEnd.size()])) != 0);
+}
+
+constexpr const char* kPlyWithoutEnd = "PLY header has no end_header line";
+
+/// A PLY file whose header has no `end_header` line: assimp 5.2's header parser reads
+/// line after line until it finds one and does not stop at the end of the data, so the
+/// import never returns (found by fuzz_mesh: tests/data/fuzz/ply-no-end-header.ply).
+/// Returns the problem, or empty (also for bytes that are not PLY).
+std::string plyHeaderProblem(std::span<const std::uint8_t> b) {
+  if (!hasPlyMagic(b)) {
+    return {};
+  }
+  const std::string_view text(reinterpret_cast<const char*>(b.data()), b.size());
+  for (std::size_t at = text.find('\n'); at != std::string_view::npos;
+       at = text.find('\n', at + 1)) {
+    if (isPlyHeaderEnd(text.substr(at + 1))) {
+      return {};
+    }
+  }
+  return kPlyWithoutEnd;
 }
 
 /// Whether assimp reads `bytes` with its OFF importer: the name ends in ".off" (any case), or
@@ -459,9 +520,22 @@ MeshImport importMesh(const std::string& path, double scale, const MeshLimits& l
         throw MeshError(path, "cannot read mesh: " + problem);
       }
     }
+    // PLY: the header must end (see plyHeaderProblem); read lines up to its end_header.
+    if (hasPlyMagic(std::span(reinterpret_cast<const std::uint8_t*>(head.data()), got))) {
+      in.clear();
+      in.seekg(0);
+      bool ended = false;
+      for (std::string line; !ended && std::getline(in, line);) {
+        ended = isPlyHeaderEnd(line);
+      }
+      if (!ended) {
+        throw MeshError(path, std::string("cannot read mesh: ") + kPlyWithoutEnd);
+      }
+    }
   }
   Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(path, kImportFlags);
+  const aiScene* scene =
+      postProcess(importer, importer.ReadFile(path, aiProcess_ValidateDataStructure));
   return convertScene(scene, importer, path, scale, limits);
 }
 
@@ -480,9 +554,13 @@ MeshImport importMeshFromMemory(std::span<const std::uint8_t> bytes, const std::
       throw MeshError(name, "cannot read mesh: " + problem);
     }
   }
+  if (const std::string problem = plyHeaderProblem(bytes); !problem.empty()) {
+    throw MeshError(name, "cannot read mesh: " + problem);
+  }
   Assimp::Importer importer;
-  const aiScene* scene =
-      importer.ReadFileFromMemory(bytes.data(), bytes.size(), kImportFlags, formatHint.c_str());
+  const aiScene* scene = postProcess(
+      importer, importer.ReadFileFromMemory(bytes.data(), bytes.size(),
+                                            aiProcess_ValidateDataStructure, formatHint.c_str()));
   return convertScene(scene, importer, name, scale, limits);
 }
 

@@ -359,6 +359,65 @@ TEST(ImportMesh, FuzzRegressionGlbDeclaredLengthIsChecked) {
   }
 }
 
+// Found by fuzz_mesh: a PLY file whose header has no end_header line (garbled into
+// "\xefend_header") kept assimp 5.2 reading forever. It is refused before assimp reads,
+// from a file and from memory whatever the format hint; a header that ends still imports.
+TEST(ImportMesh, FuzzRegressionPlyWithoutEndHeaderIsRefused) {
+  const std::string path = data("fuzz/ply-no-end-header.ply");
+  expectMeshError(path, "cannot read mesh: PLY header has no end_header line");
+  std::ifstream in(path, std::ios::binary);
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                        std::istreambuf_iterator<char>());
+  for (const char* hint : {"ply", "stl", "obj"}) {
+    try {
+      (void)cubeplan::scene::importMeshFromMemory(bytes, hint, "upload.ply");
+      ADD_FAILURE() << "accepted with hint " << hint;
+    } catch (const MeshError& e) {
+      EXPECT_EQ(std::string(e.what()),
+                "upload.ply: cannot read mesh: PLY header has no end_header line");
+    }
+  }
+  const std::string cube =
+      "PLY\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\n";
+  EXPECT_THROW((void)cubeplan::scene::importMeshFromMemory(bytesOf(cube), "ply", "upload.ply"),
+               MeshError);
+  const MeshImport tri = cubeplan::scene::importMeshFromMemory(
+      bytesOf("ply\r\nformat ascii 1.0\r\nelement vertex 3\r\nproperty float x\r\n"
+              "property float y\r\nproperty float z\r\nelement face 1\r\n"
+              "property list uchar int vertex_indices\r\nend_header\r\n0 0 0\r\n1 0 0\r\n"
+              "0 1 0\r\n3 0 1 2\r\n"),
+      "ply", "upload.ply");
+  EXPECT_EQ(tri.mesh.triangles.size(), 1U);
+}
+
+// Found by fuzz_mesh: a malformed ASCII PLY whose mesh assimp 5.2 marks as holding
+// polygons while no face has more than three corners; assimp's triangulation then failed
+// an assertion and aborted the process. The primitive types are recomputed from the faces
+// before triangulation: the file imports or is refused, from a file and from memory.
+TEST(ImportMesh, FuzzRegressionPlyPolygonFlagDoesNotAbort) {
+  const std::string path = data("fuzz/ply-polygon-flag.ply");
+  std::ifstream in(path, std::ios::binary);
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                        std::istreambuf_iterator<char>());
+  const auto check = [](const auto& import) {
+    try {
+      const MeshImport r = import();
+      ASSERT_FALSE(r.mesh.triangles.empty());
+      for (const Eigen::Vector3i& t : r.mesh.triangles) {
+        for (int k = 0; k < 3; ++k) {
+          EXPECT_GE(t[k], 0);
+          EXPECT_LT(static_cast<std::size_t>(t[k]), r.mesh.vertices.size());
+        }
+      }
+    } catch (const MeshError&) {
+      // refused with a message: also what a user may get
+    }
+  };
+  check([&] { return importMesh(path); });
+  check([&] { return cubeplan::scene::importMeshFromMemory(bytes, "ply", "upload.ply"); });
+}
+
 TEST(ImportMesh, UnknownFormatIsRejected) {
   expectMeshError(data("README.md"), "cannot read mesh: ");
 }
