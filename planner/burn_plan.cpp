@@ -7,6 +7,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "planner/allocation.hpp"
+#include "planner/constraints.hpp"
 #include "planner/errors.hpp"
 #include "planner/planned_motion.hpp"
 #include "planner/so3.hpp"

@@ -4,7 +4,8 @@
 #include <stop_token>
 #include <string>
 
-#include "planner/planning.hpp"
+#include "planner/cross_entropy.hpp"
+#include "planner/problem.hpp"
 
 /// Burn–coast planning for layouts that are neither single-axis with attitude control nor
 /// fully actuated, such as VACCO (five valves, no ACS, rank B = 4: no force along body y,

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "planner/allocation.hpp"
+#include "planner/constraints.hpp"
 #include "planner/errors.hpp"
 
 namespace cubeplan::planner {

@@ -7,7 +7,8 @@
 #include <vector>
 
 #include "planner/collision.hpp"
-#include "planner/planning.hpp"
+#include "planner/cross_entropy.hpp"
+#include "planner/problem.hpp"
 #include "planner/spline.hpp"
 
 /// Planar planning for the air table (PlanningProblem::planar): the vehicle moves in the

@@ -12,6 +12,7 @@
 
 #include "planner/attitude_phases.hpp"
 #include "planner/burn_plan.hpp"
+#include "planner/constraints.hpp"
 #include "planner/errors.hpp"
 #include "planner/geometric_seed.hpp"
 #include "planner/planar.hpp"
@@ -24,21 +25,6 @@ namespace {
 
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
-
-void requireUnit(const Vector3d& v, const std::string& field) {
-  if (!v.allFinite() || v.norm() < 1e-9) {
-    throw InvalidInput(field, "must be a finite non-zero direction");
-  }
-}
-
-void validateCone(const ConeConstraint& c, const std::string& field) {
-  requireUnit(c.axis, field + ".axis");
-  requireUnit(c.sensor, field + ".sensor");
-  requireFinite(c.halfAngle, field + ".half_angle");
-  if (c.halfAngle <= 0.0 || c.halfAngle >= std::acos(-1.0)) {
-    throw InvalidInput(field + ".half_angle", "must lie strictly between 0 and 180 degrees");
-  }
-}
 
 // Bounds on the linear and angular acceleration any admissible control can produce
 // (used by the collision sweep). External forces are added by the caller per sample.
@@ -71,37 +57,6 @@ constexpr int kHorizonStages = 3;
 constexpr std::uint64_t kSeedStride = 0x9E3779B97F4A7C15ULL;
 // Seeding: each seeded component's covariance is the broad one scaled by this (σ / 10).
 constexpr double kSeedCovarianceScale = 1e-2;
-
-std::string seconds(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g s", v);
-  return buf;
-}
-
-// The horizons a free-horizon plan may take: T_i = k·h for the whole k ≥ 1 with
-// min ≤ k·h ≤ max (i = 0 … size − 1, in increasing order).
-class HorizonGrid {
- public:
-  HorizonGrid(const HorizonRange& range, double step)
-      : range_(range),
-        step_(step),
-        lo_(std::max(1.0, std::ceil(range.min / step - 1e-9))),
-        hi_(std::floor(range.max / step + 1e-9)) {}
-
-  bool empty() const { return !(hi_ >= lo_); }
-  long size() const { return empty() ? 0 : static_cast<long>(hi_ - lo_) + 1; }
-  double at(long i) const {  // k·h, kept within [min, max] against the tolerant ceil/floor
-    return std::clamp((lo_ + static_cast<double>(i)) * step_, range_.min, range_.max);
-  }
-  long indexOf(double T) const {  // of the grid horizon nearest to T
-    return static_cast<long>(std::clamp(std::round(T / step_), lo_, hi_) - lo_);
-  }
-
- private:
-  HorizonRange range_;
-  double step_;
-  double lo_, hi_;  // whole numbers, as doubles
-};
 
 // The pieces of one sampled plan: start slew, thrust phase, end slew (the slews empty
 // for layouts without attitude phases). Each piece includes both of its ends.
@@ -550,139 +505,6 @@ Eigen::VectorXd waypointsAlong(const GeometricPath& path, const TrajectoryGenera
 
 }  // namespace
 
-void PlanningConstraints::validate() const {
-  if (std::isnan(maxSpeed) || maxSpeed <= 0.0) {
-    throw InvalidInput("constraints.max_speed", "must be positive");
-  }
-  if (std::isnan(maxRate) || maxRate <= 0.0) {
-    throw InvalidInput("constraints.max_rate", "must be positive");
-  }
-  requireNonNegative(clearance, "constraints.clearance");
-  if (fieldOfView) {
-    validateCone(*fieldOfView, "constraints.field_of_view");
-  }
-  if (keepOut) {
-    validateCone(*keepOut, "constraints.sun_keep_out");
-  }
-}
-
-void SeedingSettings::validate() const {
-  if (iterations < 1) {
-    throw InvalidInput("planner.seeding_iterations",
-                       "must be at least 1, got " + std::to_string(iterations));
-  }
-  if (paths < 1 || paths > 16) {
-    throw InvalidInput("planner.seeding_paths",
-                       "must be between 1 and 16, got " + std::to_string(paths));
-  }
-}
-
-const char* toString(SeedingMethod method) {
-  switch (method) {
-    case SeedingMethod::None:
-      return "none";
-    case SeedingMethod::RrtStar:
-      return "rrt_star";
-  }
-  return "unknown";
-}
-
-void PlanningProblem::validate() const {
-  vehicle.validate();
-  environment.validate();
-  boundary.validate();
-  generator.validate();
-  constraints.validate();
-  optimizer.validate();
-  seeding.validate();
-  if (seeding.method != SeedingMethod::None &&
-      (planar || layout.mode() == ActuationMode::Underactuated)) {
-    throw InvalidInput("planner.seeding",
-                       std::string("RRT* seeding is available for the spline planners (fully "
-                                   "actuated and single-axis layouts), not for ") +
-                           (planar ? "the air table" : "burn-coast planning (this layout)") +
-                           "; use \"none\"");
-  }
-  requireNonNegative(positionSpread, "planner.position_spread");
-  requirePositive(attitudeSpread, "planner.attitude_spread");
-  if (cost == CostModel::TimeFuel) {
-    requireNonNegative(lambda, "cost.lambda");
-  }
-  if (generator.waypoints < 1) {
-    throw InvalidInput("planner.waypoints", "planning needs at least one waypoint");
-  }
-  if (freeHorizon) {
-    const HorizonRange& r = *freeHorizon;
-    requireNonNegative(r.min, "horizon.min");
-    requirePositive(r.max, "horizon.max");
-    if (r.min > r.max) {
-      throw InvalidInput("horizon.min", "must not exceed horizon.max = " + seconds(r.max) +
-                                            ", got " + seconds(r.min));
-    }
-    if (generator.horizon < r.min || generator.horizon > r.max) {
-      throw InvalidInput("horizon.duration", "the initial guess must lie within [min, max] = [" +
-                                                 seconds(r.min) + ", " + seconds(r.max) +
-                                                 "], got " + seconds(generator.horizon));
-    }
-    if (HorizonGrid(r, generator.controlStep).empty()) {
-      throw InvalidInput(
-          "horizon.max",
-          "the range [min, max] = [" + seconds(r.min) + ", " + seconds(r.max) +
-              "] holds no whole number of control steps (h = " + seconds(generator.controlStep) +
-              "); widen it or shorten planner.control_step");
-    }
-  }
-}
-
-const char* toString(PlanStatus status) {
-  switch (status) {
-    case PlanStatus::Planned:
-      return "planned";
-    case PlanStatus::NoFeasiblePlan:
-      return "no_feasible_plan";
-    case PlanStatus::Cancelled:
-      return "cancelled";
-  }
-  return "unknown";
-}
-
-const char* toString(PlanMethod method) {
-  switch (method) {
-    case PlanMethod::Flatness:
-      return "flatness";
-    case PlanMethod::Inversion:
-      return "inversion";
-    case PlanMethod::BurnCoast:
-      return "burn_coast";
-    case PlanMethod::Planar:
-      return "planar";
-  }
-  return "unknown";
-}
-
-void checkStartAndGoal(const PlanningProblem& problem, const Matrix3d& goalAttitude) {
-  if (!problem.collision) {
-    return;
-  }
-  const BoundaryConditions& boundary = problem.boundary;
-  const double c0 = problem.collision->clearance(boundary.start.R, boundary.start.x);
-  if (c0 < problem.constraints.clearance) {
-    throw InvalidInput("start.position",
-                       c0 < 0.0 ? "the vehicle at the start intersects an obstacle"
-                                : "the vehicle at the start is closer to an obstacle than "
-                                  "constraints.clearance");
-  }
-  // At the goal attitude as given (for a single-axis vehicle the desired one; the
-  // trajectory check covers the attitude the plan actually reaches).
-  const double cg = problem.collision->clearance(goalAttitude, boundary.goalPosition) -
-                    problem.constraints.clearance;
-  if (cg < 0.0) {
-    throw InvalidInput("goal.position",
-                       "the vehicle at the goal intersects an obstacle (or is closer than "
-                       "constraints.clearance): the goal is unreachable");
-  }
-}
-
 IterationPaths iterationPaths(const PlanningProblem& problem,
                               const CrossEntropyIteration& iteration) {
   const BoundaryConditions& b = problem.boundary;
@@ -744,40 +566,6 @@ Eigen::VectorXd encodeWaypoints(const Eigen::Matrix3Xd& positions,
     z.segment<4>(7 * i + 3) << q.w(), q.x(), q.y(), q.z();
   }
   return z;
-}
-
-int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, double clearance,
-                    double aMax, double alphaMax) {
-  const double r = world.boundingRadius();
-  const auto n = static_cast<int>(traj.points.size());
-  int hits = 0;
-  // Sweep radius of a block [k0, k1] tested at its middle sample c: every vehicle point
-  // stays within s(‖v_c‖ + ‖ω_c‖r) + s²/2 (a_max + ω̇_max r) of its place at t_c, with
-  // s = the longest time from t_c to the block's ends (plus half a sample gap at either
-  // end, which the neighbouring blocks do not cover).
-  auto test = [&](auto&& self, int k0, int k1) -> void {
-    const int c = (k0 + k1) / 2;
-    const TrajectoryPoint& p = traj.points[c];
-    const double before = k0 > 0 ? 0.5 * (traj.points[k0].t - traj.points[k0 - 1].t) : 0.0;
-    const double after = k1 < n - 1 ? 0.5 * (traj.points[k1 + 1].t - traj.points[k1].t) : 0.0;
-    const double s = std::max(p.t - traj.points[k0].t + before, traj.points[k1].t - p.t + after);
-    const double sweep =
-        s * (p.state.v.norm() + p.state.w.norm() * r) + 0.5 * s * s * (aMax + alphaMax * r);
-    if (!world.intersects(p.state.R, p.state.x, clearance + sweep)) {
-      return;
-    }
-    if (k0 == k1) {
-      ++hits;
-      return;
-    }
-    self(self, k0, c);
-    self(self, c + 1, k1);
-  };
-  constexpr int kBlock = 8;
-  for (int k0 = 0; k0 < n; k0 += kBlock) {
-    test(test, k0, std::min(n - 1, k0 + kBlock - 1));
-  }
-  return hits;
 }
 
 Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer& observer,

@@ -5,6 +5,7 @@
 #include "planner/burn_plan.hpp"
 #include "planner/errors.hpp"
 #include "planner/export.hpp"
+#include "planner/planning.hpp"
 
 namespace cp = cubeplan::planner;
 using Eigen::Matrix3d;

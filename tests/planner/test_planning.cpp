@@ -5,6 +5,7 @@
 #include <limits>
 #include <numbers>
 
+#include "planner/constraints.hpp"
 #include "planner/errors.hpp"
 #include "planner/planning.hpp"
 #include "planner/verification.hpp"

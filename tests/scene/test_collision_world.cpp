@@ -10,6 +10,7 @@
 #include <thread>
 #include <vector>
 
+#include "planner/constraints.hpp"
 #include "planner/errors.hpp"
 #include "planner/inversion.hpp"
 #include "planner/planning.hpp"
