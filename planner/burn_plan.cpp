@@ -592,9 +592,7 @@ struct Setup {
   const Transition* phi = nullptr;
   std::vector<double> nodeTimes;  // on the command grid
   int totalSteps = 0;
-  int firstWindow = 0;        // command steps of the initial slew at most
-  double sphereMargin = 0.0;  // grows the box to its bounding sphere (attitude unknown)
-  double linearAccel = 0.0;   // for the collision sweep
+  int firstWindow = 0;  // command steps of the initial slew at most
 };
 
 // Impulsive design for one waypoint set: two passes, the second with the first burn's
@@ -650,7 +648,8 @@ Design design(const Setup& su, const Eigen::Matrix3Xd& waypoints, MatrixXd& J, V
 
 class BurnEvaluator final : public SampleEvaluator {
  public:
-  explicit BurnEvaluator(const Setup& su) : su_(su) {}
+  explicit BurnEvaluator(const Setup& su)
+      : su_(su), scorer_(*su.problem, ConstraintScorer::Attitude::Unknown) {}
 
   Evaluation evaluate(const VectorXd& z) override {
     const PlanningProblem& p = *su_.problem;
@@ -678,8 +677,8 @@ class BurnEvaluator final : public SampleEvaluator {
     Vec7 s;
     s << p.boundary.start.x, p.boundary.start.v, 1.0;
     std::size_t next = 0;
-    int speedBad = 0;
-    double speedExcess = 0.0;
+    ConstraintTally tally;
+    double peakSpeed = 0.0;
     double from = 0.0;  // time of s
     for (int k = 0; k <= K; ++k) {
       const double t = k * g;
@@ -696,17 +695,17 @@ class BurnEvaluator final : public SampleEvaluator {
       tp.state.x = now.head<3>();
       tp.state.v = now.segment<3>(3);
       tp.state.w.setZero();
-      const double speed = tp.state.v.norm();
-      if (speed > p.constraints.maxSpeed) {
-        ++speedBad;
-        speedExcess = std::max(speedExcess, speed / p.constraints.maxSpeed - 1.0);
-      }
+      scorer_.add(tp.state, tally);
+      peakSpeed = std::max(peakSpeed, tp.state.v.norm());
     }
-    violation += speedBad / static_cast<double>(K + 1) + speedExcess;
+    // The one scorer (constraints.hpp) with the attitude unknown: speed, and collisions of
+    // the bounding sphere.
+    const auto n = static_cast<double>(K + 1);
+    violation += ConstraintScorer::violation(tally, n);
     if (p.collision) {
-      const int hits = countCollisions(
-          *p.collision, traj_, p.constraints.clearance + su_.sphereMargin, su_.linearAccel, 0.0);
-      violation += hits / static_cast<double>(K + 1) + (hits > 0 ? 1.0 : 0.0);
+      const int hits = scorer_.collisions(
+          traj_, scorer_.sweepAcceleration(traj_.points.front().state, peakSpeed));
+      violation += ConstraintScorer::collisionViolation(hits, n);
     }
     e.violation = violation;
     e.cost = p.cost == CostModel::TimeFuel ? T + p.lambda * d.sched.fuel : d.sched.fuel;
@@ -715,6 +714,7 @@ class BurnEvaluator final : public SampleEvaluator {
 
  private:
   const Setup& su_;
+  ConstraintScorer scorer_;
   Eigen::Matrix3Xd positions_;
   MatrixXd J_;
   VectorXd free_;
@@ -946,16 +946,6 @@ Plan planBurnCoast(const PlanningProblem& problem, const CrossEntropyOptimizer::
   // The first turn may take up to 60 % of the first leg.
   su.firstWindow =
       static_cast<int>(std::floor(0.6 * (m > 0 ? su.nodeTimes.front() : T) / kCommandStep));
-  su.sphereMargin = std::max(0.0, (problem.collision ? problem.collision->boundingRadius() : 0.0) -
-                                      0.5 * problem.vehicle.size.minCoeff());
-  double thrust = 0.0;
-  for (const Thruster& t : problem.layout.thrusters()) {
-    thrust += t.maxThrust;
-  }
-  const double fext = problem.environment.model == Environment::Model::Gravity
-                          ? problem.environment.gravity.norm()
-                          : 0.0;
-  su.linearAccel = thrust / problem.vehicle.mass + fext + 1e-6;
 
   CrossEntropyProblem ce;
   const Eigen::Vector3d x0 = problem.boundary.start.x;
@@ -1032,42 +1022,26 @@ Plan planBurnCoast(const PlanningProblem& problem, const CrossEntropyOptimizer::
     }
     mt.thrustViolations += bad ? 1 : 0;
   }
-  const double maxRate = std::min(problem.constraints.maxRate, problem.layout.maxRate());
+  // The realised motion with its real attitude, by the one scorer (constraints.hpp).
+  const ConstraintScorer scorer(problem);
   SampledTrajectory fine;
   fine.points.resize(bm.states_.size());
-  double coneViolation = 0.0;
+  ConstraintTally tally;
   for (std::size_t i = 0; i < bm.states_.size(); ++i) {
     const State& s = bm.states_[i];
     fine.points[i].t = static_cast<double>(i) * kCommandStep;
     fine.points[i].state = s;
     mt.peakRate = std::max(mt.peakRate, s.w.norm());
     mt.peakSpeed = std::max(mt.peakSpeed, s.v.norm());
-    mt.rateViolations += s.w.norm() > maxRate * (1.0 + 1e-9) ? 1 : 0;
-    const PlanningConstraints& c = problem.constraints;
-    if (c.fieldOfView && (s.R * c.fieldOfView->sensor).dot(c.fieldOfView->axis) <
-                             std::cos(c.fieldOfView->halfAngle)) {
-      coneViolation += 1.0;
-    }
-    if (c.keepOut &&
-        (s.R * c.keepOut->sensor).dot(c.keepOut->axis) > std::cos(c.keepOut->halfAngle)) {
-      coneViolation += 1.0;
-    }
+    mt.rateViolations += s.w.norm() > scorer.maxRate() * (1.0 + 1e-9) ? 1 : 0;
+    scorer.add(s, tally);
   }
-  double violation = (mt.thrustViolations + mt.rateViolations + coneViolation) /
-                     static_cast<double>(fine.points.size());
-  if (mt.peakSpeed > problem.constraints.maxSpeed) {
-    violation += mt.peakSpeed / problem.constraints.maxSpeed - 1.0;
-  }
+  const auto n = static_cast<double>(fine.points.size());
+  double violation = ConstraintScorer::violation(mt, n) + ConstraintScorer::violation(tally, n);
   if (problem.collision) {
-    double torque = 0.0;
-    for (const Thruster& t : thr) {
-      torque += t.position.cross(t.direction).norm() * t.maxThrust;
-    }
-    const double jMin = problem.vehicle.inertia.minCoeff();
-    const double alpha = (torque + problem.vehicle.inertia.maxCoeff() * maxRate * maxRate) / jMin;
-    const int hits = countCollisions(*problem.collision, fine, problem.constraints.clearance,
-                                     su.linearAccel, alpha);
-    violation += hits > 0 ? 1.0 + hits / static_cast<double>(fine.points.size()) : 0.0;
+    const int hits =
+        scorer.collisions(fine, scorer.sweepAcceleration(fine.points.front().state, mt.peakSpeed));
+    violation += ConstraintScorer::collisionViolation(hits, n);
     for (const TrajectoryPoint& p : out.trajectory.points) {
       out.minClearance =
           std::min(out.minClearance, problem.collision->clearance(p.state.R, p.state.x));

@@ -26,6 +26,12 @@ class CollisionQuery {
   /// Radius of a sphere about the body origin that contains the vehicle, m. Bounds the
   /// speed of any vehicle point by ‖ẋ‖ + ‖ω‖·boundingRadius().
   virtual double boundingRadius() const = 0;
+
+  /// How far a vehicle point can be from the body origin as far as rotation matters for
+  /// the collision sweep, m: a point moves at most ‖ẋ‖ + ‖ω‖·rotationRadius(). The
+  /// bounding radius by default; 0 for a shape that does not turn with the vehicle (the
+  /// air table's puck footprint).
+  virtual double rotationRadius() const { return boundingRadius(); }
 };
 
 }  // namespace cubeplan::planner

@@ -1,12 +1,107 @@
 #include "planner/constraints.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace cubeplan::planner {
 
+AccelerationBounds accelerationBounds(const Vehicle& v, const ThrusterLayout& layout,
+                                      double maxRate) {
+  AccelerationBounds b;
+  double torque = 0.0;
+  for (const Thruster& t : layout.thrusters()) {
+    b.linear += t.maxThrust / v.mass;
+    torque += t.position.cross(t.direction).norm() * t.maxThrust;
+  }
+  if (layout.acs()) {
+    torque += std::sqrt(3.0) * layout.acs()->maxTorque;
+  }
+  const double jMin = v.inertia.minCoeff();
+  const double jMax = v.inertia.maxCoeff();
+  const double gyro = std::isfinite(maxRate) ? jMax * maxRate * maxRate : 0.0;
+  b.angular = (torque + gyro) / jMin;
+  return b;
+}
+
+ConstraintScorer::ConstraintScorer(const PlanningProblem& problem, Attitude attitude)
+    : problem_(problem),
+      attitude_(attitude),
+      maxRate_(std::min(problem.constraints.maxRate, problem.layout.maxRate())),
+      accel_(accelerationBounds(problem.vehicle, problem.layout, maxRate_)) {
+  if (attitude_ == Attitude::Unknown) {
+    sphereMargin_ = std::max(0.0, (problem.collision ? problem.collision->boundingRadius() : 0.0) -
+                                      0.5 * problem.vehicle.size.minCoeff());
+  }
+}
+
+void ConstraintScorer::add(const State& s, ConstraintTally& t) const {
+  const PlanningConstraints& c = problem_.constraints;
+  const double w = s.w.norm();
+  if (w > maxRate_) {
+    ++t.rate;
+    t.rateExcess = std::max(t.rateExcess, w / maxRate_ - 1.0);
+  }
+  const double v = s.v.norm();
+  if (v > c.maxSpeed) {
+    ++t.speed;
+    t.speedExcess = std::max(t.speedExcess, v / c.maxSpeed - 1.0);
+  }
+  if (attitude_ == Attitude::Unknown) {
+    return;
+  }
+  if (c.fieldOfView) {
+    const double g =
+        c.fieldOfView->axis.dot(s.R * c.fieldOfView->sensor) - std::cos(c.fieldOfView->halfAngle);
+    if (g < 0.0) {
+      ++t.cone;
+      t.coneExcess = std::max(t.coneExcess, -g);
+    }
+  }
+  if (c.keepOut) {
+    const double g = std::cos(c.keepOut->halfAngle) - c.keepOut->axis.dot(s.R * c.keepOut->sensor);
+    if (g < 0.0) {
+      ++t.cone;
+      t.coneExcess = std::max(t.coneExcess, -g);
+    }
+  }
+}
+
+double ConstraintScorer::violation(const ConstraintTally& t, double n) {
+  return (t.rate + t.speed + t.cone) / n + t.rateExcess + t.speedExcess + t.coneExcess;
+}
+
+double ConstraintScorer::violation(const Metrics& m, double n) {
+  return (m.allocationFailures + m.thrustViolations + m.torqueViolations + m.singularSamples) / n;
+}
+
+double ConstraintScorer::sweepAcceleration(const State& front, double peakSpeed) const {
+  const Environment& env = problem_.environment;
+  const double mass = problem_.vehicle.mass;
+  double external = 0.0;
+  if (env.model == Environment::Model::None) {
+    external = env.tilt.norm();
+    if (env.viscousFriction != 0.0) {
+      external += env.viscousFriction * peakSpeed;
+    }
+  } else {
+    external = 2.0 * env.force(front.x, front.v, mass).norm() / mass;
+  }
+  return accel_.linear + external + 1e-6;
+}
+
+int ConstraintScorer::collisions(const SampledTrajectory& trajectory,
+                                 double maxLinearAcceleration) const {
+  if (!problem_.collision) {
+    return 0;
+  }
+  return countCollisions(*problem_.collision, trajectory,
+                         problem_.constraints.clearance + sphereMargin_, maxLinearAcceleration,
+                         attitude_ == Attitude::Known ? accel_.angular : 0.0);
+}
+
 int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, double clearance,
                     double aMax, double alphaMax) {
-  const double r = world.boundingRadius();
+  const double r = world.rotationRadius();
   const auto n = static_cast<int>(traj.points.size());
   int hits = 0;
   // Sweep radius of a block [k0, k1] tested at its middle sample c: every vehicle point

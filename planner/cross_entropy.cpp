@@ -172,24 +172,6 @@ Evaluation sanitize(Evaluation e, const Eigen::VectorXd& z) {
   return e;
 }
 
-/// Strict ranking without the index tie-break: feasible by cost, then provisional by
-/// cost, then infeasible by (violation, cost).
-bool better(const Evaluation& a, const Evaluation& b) {
-  if (a.feasible() != b.feasible()) {
-    return a.feasible();
-  }
-  if (a.feasible()) {
-    return a.cost < b.cost;
-  }
-  if (a.provisional != b.provisional) {
-    return a.provisional;
-  }
-  if (a.violation != b.violation) {
-    return a.violation < b.violation;
-  }
-  return a.cost < b.cost;
-}
-
 /// θ = α θ_fit + (1 − α) θ_prev with components paired as documented in the header.
 GaussianMixture smooth(const GaussianMixture& fit, const GaussianMixture& prev, double alpha,
                        bool identity) {
@@ -261,6 +243,26 @@ class FunctionEvaluator final : public SampleEvaluator {
 };
 
 }  // namespace
+
+bool ranksBefore(const Evaluation& x, const Evaluation& y) {
+  // As the optimizer stores them (sanitize): invalid values rank last.
+  const Eigen::VectorXd none;
+  const Evaluation a = sanitize(x, none);
+  const Evaluation b = sanitize(y, none);
+  if (a.feasible() != b.feasible()) {
+    return a.feasible();
+  }
+  if (a.feasible()) {
+    return a.cost < b.cost;
+  }
+  if (a.provisional != b.provisional) {
+    return a.provisional;
+  }
+  if (a.violation != b.violation) {
+    return a.violation < b.violation;
+  }
+  return a.cost < b.cost;
+}
 
 std::function<std::unique_ptr<SampleEvaluator>()> evaluatorFromFunction(
     std::function<Evaluation(const Eigen::VectorXd&)> f) {
@@ -400,7 +402,7 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
   fitOptions.covarianceFloor = kCovarianceFloor;
 
   auto consider = [&](int i) {
-    if (result.bestZ.size() == 0 || better(evaluations[i], result.best)) {
+    if (result.bestZ.size() == 0 || ranksBefore(evaluations[i], result.best)) {
       result.best = evaluations[i];
       result.bestZ = samples[i];
     }
@@ -479,10 +481,10 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
     std::sort(order.begin(), order.end(), [&](int a, int b) {
       const Evaluation& A = evaluations[a];
       const Evaluation& B = evaluations[b];
-      if (better(A, B)) {
+      if (ranksBefore(A, B)) {
         return true;
       }
-      if (better(B, A)) {
+      if (ranksBefore(B, A)) {
         return false;
       }
       return a < b;

@@ -86,6 +86,14 @@ struct Evaluation {
   bool feasible() const { return violation <= 0 && !provisional; }
 };
 
+/// The one ranking of samples, used by the optimizer and by every planner that compares
+/// evaluations (the free-horizon line search, a warm start against the optimizer's best):
+/// feasible samples first, by cost; then provisional ones, by cost; then infeasible ones,
+/// by violation, then cost. A non-finite cost or NaN violation counts as invalid
+/// (violation = cost = +∞, as the optimizer stores it), so it ranks last. Strict: neither
+/// ranks before the other on a tie (the optimizer then orders by sample index).
+bool ranksBefore(const Evaluation& a, const Evaluation& b);
+
 /// Evaluates samples on one worker thread. The optimizer creates one instance per
 /// worker with `CrossEntropyProblem::makeEvaluator` and calls evaluate() on it only from
 /// that worker, one sample at a time: an instance may keep mutable scratch data (the

@@ -375,9 +375,8 @@ Metrics planarMetrics(const PlanarModel& model, const SampledTrajectory& traj, d
 
 class PlanarEvaluator final : public SampleEvaluator {
  public:
-  PlanarEvaluator(const PlanningProblem& p, const PlanarModel& model, const PlanarWorld* world,
-                  double aMax)
-      : problem_(p), model_(model), world_(world), aMax_(aMax) {}
+  PlanarEvaluator(const PlanningProblem& p, const PlanarModel& model)
+      : problem_(p), model_(model), scorer_(p) {}
 
   Evaluation evaluate(const Eigen::VectorXd& z) override {
     const int m = model_.waypoints();
@@ -388,46 +387,18 @@ class PlanarEvaluator final : public SampleEvaluator {
 
   Evaluation score() {
     const double failure = model_.sample(curve_, traj_);
-    const PlanningConstraints& c = problem_.constraints;
-    const double maxRate = std::min(c.maxRate, model_.layout().maxRate());
-    metrics_ = planarMetrics(model_, traj_, maxRate);
+    metrics_ = planarMetrics(model_, traj_, scorer_.maxRate());
     const auto n = static_cast<double>(traj_.points.size());
-    double violation =
-        (metrics_.allocationFailures + metrics_.thrustViolations + metrics_.rateViolations) / n +
-        failure / n;
-    int speedBad = 0, coneBad = 0;
-    double excess = std::max(0.0, metrics_.peakRate / maxRate - 1.0);
-    for (const TrajectoryPoint& p : traj_.points) {
-      const double s = p.state.v.norm();
-      if (s > c.maxSpeed) {
-        ++speedBad;
-        excess = std::max(excess, s / c.maxSpeed - 1.0);
-      }
-      if (c.fieldOfView) {
-        const double g = c.fieldOfView->axis.dot(p.state.R * c.fieldOfView->sensor) -
-                         std::cos(c.fieldOfView->halfAngle);
-        if (g < 0.0) {
-          ++coneBad;
-          excess = std::max(excess, -g);
-        }
-      }
-      if (c.keepOut) {
-        const double g =
-            std::cos(c.keepOut->halfAngle) - c.keepOut->axis.dot(p.state.R * c.keepOut->sensor);
-        if (g < 0.0) {
-          ++coneBad;
-          excess = std::max(excess, -g);
-        }
-      }
-    }
-    violation += (speedBad + coneBad) / n + excess;
+    // The one scorer (constraints.hpp), plus the relative residual of the failed
+    // allocations so that the fallback ranks by how far outside the fans' bounds they are.
+    double violation = ConstraintScorer::violation(metrics_, n) + failure / n;
+    ConstraintTally tally;
+    scorer_.addAll(traj_.points, tally);
+    violation += ConstraintScorer::violation(tally, n);
     if (violation <= 0.0 && problem_.collision) {
-      const double a = aMax_ + problem_.environment.viscousFriction * metrics_.peakSpeed;
-      const int hits = world_ != nullptr
-                           ? planarCollisions(*world_, traj_, c.clearance, a)
-                           : countCollisions(*problem_.collision, traj_, c.clearance, a,
-                                             0.0);  // circle-free worlds: the generic test
-      violation += hits / n + (hits > 0 ? 1.0 : 0.0);
+      const int hits = scorer_.collisions(
+          traj_, scorer_.sweepAcceleration(traj_.points.front().state, metrics_.peakSpeed));
+      violation += ConstraintScorer::collisionViolation(hits, n);
     }
     Evaluation e;
     e.violation = violation;
@@ -444,8 +415,7 @@ class PlanarEvaluator final : public SampleEvaluator {
  private:
   const PlanningProblem& problem_;
   const PlanarModel& model_;
-  const PlanarWorld* world_;
-  double aMax_;
+  ConstraintScorer scorer_;
   Eigen::Matrix3Xd waypoints_;
   PositionCurve curve_;
   SampledTrajectory traj_;
@@ -498,39 +468,6 @@ class PlanarMotion final : public PlannedMotion {
 
 }  // namespace
 
-int planarCollisions(const PlanarWorld& world, const SampledTrajectory& traj, double clearance,
-                     double aMax) {
-  const auto n = static_cast<int>(traj.points.size());
-  int hits = 0;
-  auto test = [&](auto&& self, int k0, int k1) -> void {
-    const int c = (k0 + k1) / 2;
-    const TrajectoryPoint& p = traj.points[static_cast<std::size_t>(c)];
-    const double before = k0 > 0 ? 0.5 * (traj.points[static_cast<std::size_t>(k0)].t -
-                                          traj.points[static_cast<std::size_t>(k0 - 1)].t)
-                                 : 0.0;
-    const double after = k1 < n - 1 ? 0.5 * (traj.points[static_cast<std::size_t>(k1 + 1)].t -
-                                             traj.points[static_cast<std::size_t>(k1)].t)
-                                    : 0.0;
-    const double s = std::max(p.t - traj.points[static_cast<std::size_t>(k0)].t + before,
-                              traj.points[static_cast<std::size_t>(k1)].t - p.t + after);
-    const double sweep = s * p.state.v.head<2>().norm() + 0.5 * s * s * aMax;
-    if (!world.intersects(Vector2d(p.state.x.head<2>()), clearance + sweep)) {
-      return;
-    }
-    if (k0 == k1) {
-      ++hits;
-      return;
-    }
-    self(self, k0, c);
-    self(self, c + 1, k1);
-  };
-  constexpr int kBlock = 8;
-  for (int k0 = 0; k0 < n; k0 += kBlock) {
-    test(test, k0, std::min(n - 1, k0 + kBlock - 1));
-  }
-  return hits;
-}
-
 Eigen::VectorXd shiftedWaypoints(const PlannedMotion& motion, double t0, double T, int m,
                                  double theta0) {
   Eigen::VectorXd z(3 * m);
@@ -551,15 +488,10 @@ Plan planPlanar(const PlanningProblem& problem, const CrossEntropyOptimizer::Obs
   validatePlanar(problem);
   const int m = problem.generator.waypoints;
   auto model = std::make_shared<const PlanarModel>(problem, problem.generator.horizon);
-  const PlanarWorld* world = dynamic_cast<const PlanarWorld*>(problem.collision.get());
   if (problem.collision) {
     const Matrix3d Rg =
         problem.goalAttitudeFree ? problem.boundary.start.R : problem.boundary.goalAttitude;
     checkStartAndGoal(problem, Rg);
-  }
-  double aMax = problem.environment.tilt.norm();
-  for (const Thruster& t : problem.layout.thrusters()) {
-    aMax += t.maxThrust / problem.vehicle.mass;
   }
 
   CrossEntropyProblem ce;
@@ -590,13 +522,13 @@ Plan planPlanar(const PlanningProblem& problem, const CrossEntropyOptimizer::Obs
   ce.initialCovariance = diag.asDiagonal();
   const PlanningProblem* pp = &problem;
   const PlanarModel* mp = model.get();
-  ce.makeEvaluator = [pp, mp, world, aMax]() -> std::unique_ptr<SampleEvaluator> {
-    return std::make_unique<PlanarEvaluator>(*pp, *mp, world, aMax);
+  ce.makeEvaluator = [pp, mp]() -> std::unique_ptr<SampleEvaluator> {
+    return std::make_unique<PlanarEvaluator>(*pp, *mp);
   };
 
   Plan out;
   out.method = PlanMethod::Planar;
-  PlanarEvaluator realise(problem, *model, world, aMax);
+  PlanarEvaluator realise(problem, *model);
   Eigen::VectorXd bestZ;
   Evaluation best;
   if (warm != nullptr) {
@@ -609,10 +541,7 @@ Plan planPlanar(const PlanningProblem& problem, const CrossEntropyOptimizer::Obs
   out.optimizerStatus = result.status;
   out.iterations = std::move(result.statistics);
   if (result.bestZ.size() > 0) {
-    const bool ceBetter =
-        bestZ.size() == 0 || (result.best.feasible() && !best.feasible()) ||
-        (result.best.feasible() == best.feasible() &&
-         (best.feasible() ? result.best.cost < best.cost : result.best.violation < best.violation));
+    const bool ceBetter = bestZ.size() == 0 || ranksBefore(result.best, best);
     if (ceBetter) {
       bestZ = result.bestZ;
     }

@@ -27,9 +27,10 @@
 /// through it at every sign change of a pair, the fan then stays off for that moment and the
 /// closed loop corrects it), ‖ω‖ and ‖ẋ‖ are within their bounds, the cones hold and the
 /// puck's footprint keeps `constraints.clearance` from the table walls and every obstacle of
-/// `problem.collision` (a PlanarWorld; any CollisionQuery works), checked with a planar swept
-/// test (planarCollisions). Cost: ∫ Σ u dt for ThrustTorque and Fuel, T + λ·fuel for
-/// TimeFuel. Fixed horizon only.
+/// `problem.collision` (a PlanarWorld; any CollisionQuery works). Bounds, cones and the swept
+/// collision check are the one scorer of every method (constraints.hpp); for a PlanarWorld
+/// the sweep has no rotation term (the puck's footprint turns into itself). Cost: ∫ Σ u dt for
+/// ThrustTorque and Fuel, T + λ·fuel for TimeFuel. Fixed horizon only.
 namespace cubeplan::planner {
 
 /// A 2-D obstacle seen from above: a circle (a puck) or a convex polygon (a box footprint).
@@ -61,6 +62,7 @@ class PlanarWorld final : public CollisionQuery {
   double clearance(const Eigen::Matrix3d& R, const Eigen::Vector3d& x) const override;
   bool intersects(const Eigen::Matrix3d& R, const Eigen::Vector3d& x, double margin) const override;
   double boundingRadius() const override { return radius_; }
+  double rotationRadius() const override { return 0.0; }  ///< a disc turns into itself
 
   /// The planner's signed clearance of the puck centred at p (dock target eased by
   /// kDockTolerance).
@@ -123,11 +125,5 @@ Eigen::VectorXd shiftedWaypoints(const PlannedMotion& motion, double t0, double 
 Plan planPlanar(const PlanningProblem& problem,
                 const CrossEntropyOptimizer::Observer& observer = {}, std::stop_token stop = {},
                 const PlanarWarmStart* warm = nullptr);
-
-/// Number of samples of a planar trajectory whose swept puck (grown by clearance + how far
-/// it can move before the neighbouring samples: (h/2)‖v‖ + (h²/8) a_max) touches a wall or
-/// an obstacle; blocks of 8 samples are tested first as one swept disc.
-int planarCollisions(const PlanarWorld& world, const SampledTrajectory& trajectory,
-                     double clearance, double maxAcceleration);
 
 }  // namespace cubeplan::planner

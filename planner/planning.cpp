@@ -26,31 +26,6 @@ namespace {
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
-// Bounds on the linear and angular acceleration any admissible control can produce
-// (used by the collision sweep). External forces are added by the caller per sample.
-struct AccelerationBounds {
-  double linear = 0.0;   // m/s² from the thrusters
-  double angular = 0.0;  // rad/s² from thrusters and ACS, plus gyroscopic terms
-};
-
-AccelerationBounds accelerationBounds(const Vehicle& v, const ThrusterLayout& layout,
-                                      double maxRate) {
-  AccelerationBounds b;
-  double torque = 0.0;
-  for (const Thruster& t : layout.thrusters()) {
-    b.linear += t.maxThrust / v.mass;
-    torque += t.position.cross(t.direction).norm() * t.maxThrust;
-  }
-  if (layout.acs()) {
-    torque += std::sqrt(3.0) * layout.acs()->maxTorque;
-  }
-  const double jMin = v.inertia.minCoeff();
-  const double jMax = v.inertia.maxCoeff();
-  const double gyro = std::isfinite(maxRate) ? jMax * maxRate * maxRate : 0.0;
-  b.angular = (torque + gyro) / jMin;
-  return b;
-}
-
 // Free horizon: cross-entropy stages (each followed by a line search over T), and the
 // stride between their seeds (any values are valid seeds; the stride is 2⁶⁴/φ).
 constexpr int kHorizonStages = 3;
@@ -97,14 +72,14 @@ constexpr std::size_t kScreenCollisionStride = 4;
 class WaypointEvaluator final : public SampleEvaluator {
  public:
   WaypointEvaluator(const PlanningProblem& p, const TrajectoryGenerator& g,
-                    const AttitudePhases& phases, const AccelerationBounds& a)
-      : problem_(p), gen_(g), phases_(phases), accel_(a) {}
+                    const AttitudePhases& phases)
+      : problem_(p), gen_(g), phases_(phases), scorer_(p) {}
 
   Evaluation screen(const Eigen::VectorXd& z) override {
     decodeWaypoints(z, positions_, attitudes_);
     gen_.generate(positions_, attitudes_, motion_, traj_, kScreenStride);
     const PlanPieces coarse = pieces(kScreenStride);
-    Evaluation e = score(problem_, gen_, coarse, piecewiseMetrics(gen_, coarse), accel_, false);
+    Evaluation e = score(problem_, gen_, coarse, piecewiseMetrics(gen_, coarse), scorer_, false);
     if (e.violation > 0.0) {
       return e;
     }
@@ -137,7 +112,7 @@ class WaypointEvaluator final : public SampleEvaluator {
     gen_.generate(positions_, attitudes_, motion_, traj_);
     const PlanPieces pp = pieces();
     const Metrics m = piecewiseMetrics(gen_, pp);
-    return score(problem_, gen_, pp, m, accel_, true);
+    return score(problem_, gen_, pp, m, scorer_, true);
   }
 
   // Samples the phases of the motion just generated into traj_ and lists the pieces.
@@ -162,63 +137,26 @@ class WaypointEvaluator final : public SampleEvaluator {
 
   static Evaluation score(const PlanningProblem& problem, const TrajectoryGenerator& gen,
                           const PlanPieces& pieces, const Metrics& m,
-                          const AccelerationBounds& accel, bool collisions) {
+                          const ConstraintScorer& scorer, bool collisions) {
     const auto n = static_cast<double>(pieces.pointCount());
-    const PlanningConstraints& c = problem.constraints;
-    const double maxRate = std::min(c.maxRate, gen.layout().maxRate());
-    // Violation: the fraction of samples breaking each constraint plus how far the
-    // worst one goes, so that the optimizer's fallback can rank infeasible samples.
-    double violation =
-        (m.allocationFailures + m.thrustViolations + m.torqueViolations + m.singularSamples) / n;
-    int rateBad = 0, speedBad = 0, coneBad = 0;
-    double rateExcess = 0.0, speedExcess = 0.0, coneExcess = 0.0;
+    // Violation (constraints.hpp): the fraction of samples breaking each constraint plus
+    // how far the worst one goes, so that the optimizer's fallback can rank infeasible
+    // samples.
+    double violation = ConstraintScorer::violation(m, n);
+    ConstraintTally tally;
     for (int i = 0; i < pieces.count; ++i) {
-      for (const TrajectoryPoint& p : pieces.pieces[static_cast<std::size_t>(i)]->points) {
-        const double w = p.state.w.norm();
-        if (w > maxRate) {
-          ++rateBad;
-          rateExcess = std::max(rateExcess, w / maxRate - 1.0);
-        }
-        const double s = p.state.v.norm();
-        if (s > c.maxSpeed) {
-          ++speedBad;
-          speedExcess = std::max(speedExcess, s / c.maxSpeed - 1.0);
-        }
-        if (c.fieldOfView) {
-          const double g = c.fieldOfView->axis.dot(p.state.R * c.fieldOfView->sensor) -
-                           std::cos(c.fieldOfView->halfAngle);
-          if (g < 0.0) {
-            ++coneBad;
-            coneExcess = std::max(coneExcess, -g);
-          }
-        }
-        if (c.keepOut) {
-          const double g =
-              std::cos(c.keepOut->halfAngle) - c.keepOut->axis.dot(p.state.R * c.keepOut->sensor);
-          if (g < 0.0) {
-            ++coneBad;
-            coneExcess = std::max(coneExcess, -g);
-          }
-        }
-      }
+      scorer.addAll(pieces.pieces[static_cast<std::size_t>(i)]->points, tally);
     }
-    violation += (rateBad + speedBad + coneBad) / n + rateExcess + speedExcess + coneExcess;
+    violation += ConstraintScorer::violation(tally, n);
     // Collision checks are the expensive part: only for samples that pass the rest.
     if (collisions && violation <= 0.0 && problem.collision) {
-      const TrajectoryPoint& front = pieces.pieces[0]->points.front();
-      const double fext =
-          problem.environment.model == Environment::Model::None
-              ? 0.0
-              : 2.0 *
-                    problem.environment.force(front.state.x, front.state.v, gen.vehicle().mass)
-                        .norm() /
-                    gen.vehicle().mass;
+      const double aMax =
+          scorer.sweepAcceleration(pieces.pieces[0]->points.front().state, m.peakSpeed);
       int hits = 0;
       for (int i = 0; i < pieces.count; ++i) {
-        hits += countCollisions(*problem.collision, *pieces.pieces[static_cast<std::size_t>(i)],
-                                c.clearance, accel.linear + fext + 1e-6, accel.angular);
+        hits += scorer.collisions(*pieces.pieces[static_cast<std::size_t>(i)], aMax);
       }
-      violation += hits / n + (hits > 0 ? 1.0 : 0.0);
+      violation += ConstraintScorer::collisionViolation(hits, n);
     }
     Evaluation e;
     e.violation = violation;
@@ -258,7 +196,7 @@ class WaypointEvaluator final : public SampleEvaluator {
   const PlanningProblem& problem_;
   const TrajectoryGenerator& gen_;
   const AttitudePhases& phases_;
-  AccelerationBounds accel_;
+  ConstraintScorer scorer_;
   Eigen::Matrix3Xd positions_;
   std::vector<Matrix3d> attitudes_;
   Motion motion_;
@@ -288,25 +226,6 @@ void appendPiece(SampledTrajectory& out, const SampledTrajectory& piece, double 
   out.singular = out.singular || piece.singular;
 }
 
-// The optimizer's ranking: feasible before infeasible; feasible by cost, infeasible by
-// violation, then cost (NaN violations and non-finite costs rank last, as there).
-bool better(const Evaluation& a, const Evaluation& b) {
-  auto violation = [](const Evaluation& e) {
-    return std::isnan(e.violation) ? std::numeric_limits<double>::infinity() : e.violation;
-  };
-  auto cost = [](const Evaluation& e) {
-    return std::isfinite(e.cost) ? e.cost : std::numeric_limits<double>::infinity();
-  };
-  const bool fa = violation(a) <= 0.0, fb = violation(b) <= 0.0;
-  if (fa != fb) {
-    return fa;
-  }
-  if (!fa && violation(a) != violation(b)) {
-    return violation(a) < violation(b);
-  }
-  return cost(a) < cost(b);
-}
-
 // Line search over the horizon grid for fixed waypoints: `evaluate(T)` scores them over
 // horizon T. Starts from the grid index `index` whose evaluation is `best`; returns the
 // index of the best-ranking horizon found (`best` updated), changing only for a strictly
@@ -318,7 +237,7 @@ long searchHorizon(const HorizonGrid& grid, const std::function<Evaluation(doubl
   long bestIndex = index;
   auto probe = [&](long i) {
     const Evaluation e = evaluate(grid.at(i));
-    if (better(e, best)) {
+    if (ranksBefore(e, best)) {
       best = e;
       bestIndex = i;
     }
@@ -354,7 +273,7 @@ long searchHorizon(const HorizonGrid& grid, const std::function<Evaluation(doubl
     const long b = std::max(a + 1, lo + std::lround(r * span));  // lo < a < b ≤ hi
     const Evaluation ea = probe(a);
     const Evaluation eb = probe(b);
-    if (better(ea, eb)) {
+    if (ranksBefore(ea, eb)) {
       hi = b - 1;
     } else {
       lo = a + 1;
@@ -663,14 +582,11 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     out.seedingSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - seedingStarted).count();
   }
-  const AccelerationBounds accel =
-      accelerationBounds(problem.vehicle, problem.layout,
-                         std::min(problem.constraints.maxRate, problem.layout.maxRate()));
   const PlanningProblem* pp = &problem;
   const AttitudePhases* ph = phases.get();
-  auto evaluatorsFor = [pp, ph, accel](const TrajectoryGenerator* g) {
-    return [pp, g, ph, accel]() -> std::unique_ptr<SampleEvaluator> {
-      return std::make_unique<WaypointEvaluator>(*pp, *g, *ph, accel);
+  auto evaluatorsFor = [pp, ph](const TrajectoryGenerator* g) {
+    return [pp, g, ph]() -> std::unique_ptr<SampleEvaluator> {
+      return std::make_unique<WaypointEvaluator>(*pp, *g, *ph);
     };
   };
 
@@ -697,7 +613,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     Evaluation best;  // of bestZ over grid.at(bestIndex)
     long bestIndex = index;
     TrajectoryGenerator searchModel = *gen;  // moved along T by the line searches
-    WaypointEvaluator search(problem, searchModel, *phases, accel);
+    WaypointEvaluator search(problem, searchModel, *phases);
     if (stop.stop_requested()) {
       out.optimizerStatus = CrossEntropyStatus::Cancelled;
     }
@@ -729,7 +645,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       if (observer) {
         optimizer.setObserver([&](const CrossEntropyIteration& it) {
           const CrossEntropyStatistics c = continued(it.statistics);
-          const bool keep = carriedZ.size() > 0 && better(carried, it.best);
+          const bool keep = carriedZ.size() > 0 && ranksBefore(carried, it.best);
           observer(CrossEntropyIteration{c, it.samples, it.evaluations, it.elite,
                                          keep ? carriedZ : it.bestZ, keep ? carried : it.best,
                                          it.mixture});
@@ -744,7 +660,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       if (result.bestZ.size() == 0) {
         break;  // cancelled before a sample was evaluated
       }
-      if (bestZ.size() == 0 || better(result.best, best)) {
+      if (bestZ.size() == 0 || ranksBefore(result.best, best)) {
         bestZ = result.bestZ;
         best = result.best;
         bestIndex = index;
@@ -761,7 +677,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
             return search.evaluate(result.bestZ);
           },
           index, e, stop);
-      if (better(e, best)) {
+      if (ranksBefore(e, best)) {
         bestZ = result.bestZ;
         best = e;
         bestIndex = next;
@@ -797,7 +713,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     return out;
   }
   decodeWaypoints(bestZ, out.waypoints, out.waypointAttitudes);
-  WaypointEvaluator realised(problem, *gen, *phases, accel);
+  WaypointEvaluator realised(problem, *gen, *phases);
   const Evaluation e = realised.evaluate(bestZ);
   out.motion = realised.motion();
   const PlanPieces pieces = realised.pieces();
