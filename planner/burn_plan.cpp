@@ -958,6 +958,7 @@ Plan planBurnCoast(const PlanningProblem& problem, const CrossEntropyOptimizer::
   const double sigma =
       problem.positionSpread > 0.0 ? problem.positionSpread : 0.5 * std::max(0.5, span);
   ce.initialCovariance = MatrixXd::Identity(3 * m, 3 * m) * sigma * sigma;
+  ce.project = [](VectorXd&, const VectorXd&) {};
   const Setup* sp = &su;
   ce.makeEvaluator = [sp]() -> std::unique_ptr<SampleEvaluator> {
     return std::make_unique<BurnEvaluator>(*sp);

@@ -71,12 +71,12 @@ constexpr std::size_t kScreenCollisionStride = 4;
 
 class WaypointEvaluator final : public SampleEvaluator {
  public:
-  WaypointEvaluator(const PlanningProblem& p, const WaypointCoding& coding,
-                    const TrajectoryGenerator& g, const AttitudePhases& phases)
-      : problem_(p), coding_(coding), gen_(g), phases_(phases), scorer_(p) {}
+  WaypointEvaluator(const PlanningProblem& p, const TrajectoryGenerator& g,
+                    const AttitudePhases& phases)
+      : problem_(p), gen_(g), phases_(phases), scorer_(p) {}
 
   Evaluation screen(const Eigen::VectorXd& z) override {
-    coding_.decode(z, positions_, attitudes_);
+    decodeWaypoints(z, positions_, attitudes_);
     gen_.generate(positions_, attitudes_, motion_, traj_, kScreenStride);
     const PlanPieces coarse = pieces(kScreenStride);
     Evaluation e = score(problem_, gen_, coarse, piecewiseMetrics(gen_, coarse), scorer_, false);
@@ -108,7 +108,7 @@ class WaypointEvaluator final : public SampleEvaluator {
   }
 
   Evaluation evaluate(const Eigen::VectorXd& z) override {
-    coding_.decode(z, positions_, attitudes_);
+    decodeWaypoints(z, positions_, attitudes_);
     gen_.generate(positions_, attitudes_, motion_, traj_);
     const PlanPieces pp = pieces();
     const Metrics m = piecewiseMetrics(gen_, pp);
@@ -194,7 +194,6 @@ class WaypointEvaluator final : public SampleEvaluator {
 
  private:
   const PlanningProblem& problem_;
-  const WaypointCoding& coding_;
   const TrajectoryGenerator& gen_;
   const AttitudePhases& phases_;
   ConstraintScorer scorer_;
@@ -205,32 +204,6 @@ class WaypointEvaluator final : public SampleEvaluator {
   PhaseCurves curves_;
   SampledTrajectory start_, end_;
 };
-
-// The spline planners' boundary (a fully actuated vehicle with a free goal attitude holds
-// its start attitude), attitude phases and thrust-phase model: what plan() and
-// waypointCoding() build from a problem.
-struct SplineSetup {
-  BoundaryConditions boundary;
-  std::shared_ptr<const AttitudePhases> phases;
-  std::shared_ptr<const TrajectoryGenerator> gen;
-};
-
-SplineSetup splineSetup(const PlanningProblem& problem) {
-  SplineSetup out;
-  out.boundary = problem.boundary;
-  if (problem.goalAttitudeFree && problem.layout.mode() != ActuationMode::SingleAxis) {
-    out.boundary.goalAttitude = out.boundary.start.R;  // hold the attitude: no reason to turn
-  }
-  // Single-axis layouts: slews before the first burn and after arrival (attitude_phases.hpp);
-  // the spline motion runs between the coasted start and the state that coasts onto the goal.
-  out.phases = std::make_shared<const AttitudePhases>(
-      problem.vehicle, problem.environment, problem.layout, out.boundary, problem.goalAttitudeFree,
-      problem.generator.controlStep);
-  out.gen = std::make_shared<const TrajectoryGenerator>(
-      problem.vehicle, problem.environment, problem.layout, out.phases->thrustBoundary(),
-      problem.generator);
-  return out;
-}
 
 // Appends `piece` to `out` with its times shifted by `offset`, without its last point
 // when `dropLast` (the next piece starts there with the control that holds from then).
@@ -383,9 +356,8 @@ double restToRestInverse(double s) {
 // passes (almost) through the narrow part where the path does. Attitudes: the path's at
 // the knots when it carries them (fully actuated), else `attitudes` (the straight-line
 // defaults: a single-axis vehicle's attitude follows its thrust).
-Eigen::VectorXd waypointsAlong(const GeometricPath& path, const WaypointCoding& coding,
-                               const TrajectoryGenerator& gen, const CollisionQuery& world,
-                               bool pathAttitudes, double r,
+Eigen::VectorXd waypointsAlong(const GeometricPath& path, const TrajectoryGenerator& gen,
+                               const CollisionQuery& world, bool pathAttitudes, double r,
                                const std::vector<Matrix3d>& attitudes) {
   const int m = gen.options().waypoints;
   const double T = gen.options().horizon;
@@ -447,7 +419,7 @@ Eigen::VectorXd waypointsAlong(const GeometricPath& path, const WaypointCoding& 
       rs[static_cast<std::size_t>(i)] = R;
     }
   }
-  return coding.encode(positions, rs);
+  return encodeWaypoints(positions, rs);
 }
 
 }  // namespace
@@ -455,11 +427,11 @@ Eigen::VectorXd waypointsAlong(const GeometricPath& path, const WaypointCoding& 
 IterationPaths iterationPaths(const PlanningProblem& problem,
                               const CrossEntropyIteration& iteration) {
   const BoundaryConditions& b = problem.boundary;
-  // Every waypoint's coordinates start with its position: x_i, δ_i (6 each) for the
-  // spline methods; x_i (3 each) for burn–coast; x_i, y_i, θ_i for planar.
+  // Every waypoint's coordinates start with its position: x_i, q_i (7 each) for the
+  // spline methods, then T when the horizon is free; x_i (3 each) for burn–coast.
   const int m = problem.generator.waypoints;
   const Eigen::Index stride =
-      problem.planar || problem.layout.mode() == ActuationMode::Underactuated ? 3 : 6;
+      problem.planar || problem.layout.mode() == ActuationMode::Underactuated ? 3 : 7;
   auto polyline = [&](const Eigen::VectorXd& z) {
     Eigen::Matrix3Xd path(3, m + 2);
     path.col(0) = b.start.x;
@@ -488,37 +460,31 @@ IterationPaths iterationPaths(const PlanningProblem& problem,
   return out;
 }
 
-void WaypointCoding::decode(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
-                            std::vector<Matrix3d>& attitudes) const {
-  const int m = waypoints();
+void decodeWaypoints(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
+                     std::vector<Matrix3d>& attitudes) {
+  const auto m = static_cast<int>(z.size() / 7);
   positions.resize(3, m);
-  attitudes.resize(static_cast<std::size_t>(m));
+  attitudes.resize(m);
   for (int i = 0; i < m; ++i) {
-    positions.col(i) = z.segment<3>(6 * i);
-    attitudes[static_cast<std::size_t>(i)] =
-        so3::plus(reference[static_cast<std::size_t>(i)], z.segment<3>(6 * i + 3));
+    positions.col(i) = z.segment<3>(7 * i);
+    const Eigen::Vector4d q = z.segment<4>(7 * i + 3);
+    const double n = q.norm();
+    attitudes[i] =
+        n > 1e-12 ? Eigen::Quaterniond(q[0] / n, q[1] / n, q[2] / n, q[3] / n).toRotationMatrix()
+                  : Matrix3d::Identity();
   }
 }
 
-Eigen::VectorXd WaypointCoding::encode(const Eigen::Matrix3Xd& positions,
-                                       const std::vector<Matrix3d>& attitudes) const {
-  const int m = waypoints();
-  Eigen::VectorXd z(6 * m);
+Eigen::VectorXd encodeWaypoints(const Eigen::Matrix3Xd& positions,
+                                const std::vector<Matrix3d>& attitudes) {
+  const auto m = static_cast<int>(positions.cols());
+  Eigen::VectorXd z(7 * m);
   for (int i = 0; i < m; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    z.segment<3>(6 * i) = positions.col(i);
-    z.segment<3>(6 * i + 3) = so3::minus(attitudes[k], reference[k]);
+    z.segment<3>(7 * i) = positions.col(i);
+    const Eigen::Quaterniond q = so3::toQuaternion(attitudes[i]);
+    z.segment<4>(7 * i + 3) << q.w(), q.x(), q.y(), q.z();
   }
   return z;
-}
-
-WaypointCoding waypointCoding(const PlanningProblem& problem) {
-  problem.validate();
-  const SplineSetup setup = splineSetup(problem);
-  Eigen::Matrix3Xd positions;
-  WaypointCoding coding;
-  setup.gen->straightLineWaypoints(positions, coding.reference);
-  return coding;
 }
 
 Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer& observer,
@@ -530,11 +496,18 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
   if (problem.layout.mode() == ActuationMode::Underactuated) {
     return planBurnCoast(problem, observer, stop);
   }
-  const SplineSetup setup = splineSetup(problem);
-  const BoundaryConditions& boundary = setup.boundary;
-  const std::shared_ptr<const AttitudePhases>& phases = setup.phases;
+  BoundaryConditions boundary = problem.boundary;
+  if (problem.goalAttitudeFree && problem.layout.mode() != ActuationMode::SingleAxis) {
+    boundary.goalAttitude = boundary.start.R;  // hold the attitude: no reason to turn
+  }
+  // Single-axis layouts: slews before the first burn and after arrival (attitude_phases.hpp);
+  // the spline motion runs between the coasted start and the state that coasts onto the goal.
+  const auto phases = std::make_shared<const AttitudePhases>(
+      problem.vehicle, problem.environment, problem.layout, boundary, problem.goalAttitudeFree,
+      problem.generator.controlStep);
   const BoundaryConditions& thrustBoundary = phases->thrustBoundary();
-  auto gen = setup.gen;
+  auto gen = std::make_shared<const TrajectoryGenerator>(
+      problem.vehicle, problem.environment, problem.layout, thrustBoundary, problem.generator);
 
   checkStartAndGoal(problem, boundary.goalAttitude);
 
@@ -542,23 +515,32 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
   Eigen::Matrix3Xd positions;
   std::vector<Matrix3d> attitudes;
   gen->straightLineWaypoints(positions, attitudes);
-  // Attitudes are sampled in the tangent space of the straight line's (δ_i = 0 at the mean).
-  const WaypointCoding coding{attitudes};
   CrossEntropyProblem ce;
-  ce.initialMean = coding.encode(positions, attitudes);
+  ce.initialMean = encodeWaypoints(positions, attitudes);
   const int m = problem.generator.waypoints;
   const double span = (thrustBoundary.goalPosition - thrustBoundary.start.x).norm();
   const double sigma =
       problem.positionSpread > 0.0 ? problem.positionSpread : 0.5 * std::max(0.5, span);
-  // A rotation vector's component spreads small rotations as twice a quaternion's does
-  // (q ≈ (1, δ/2)): σ_δ = 2 · attitude_spread.
-  const double sigmaDelta = 2.0 * problem.attitudeSpread;
-  Eigen::VectorXd diag(6 * m);
+  Eigen::VectorXd diag(7 * m);
   for (int i = 0; i < m; ++i) {
-    diag.segment<3>(6 * i).setConstant(sigma * sigma);
-    diag.segment<3>(6 * i + 3).setConstant(sigmaDelta * sigmaDelta);
+    diag.segment<3>(7 * i).setConstant(sigma * sigma);
+    diag.segment<4>(7 * i + 3).setConstant(problem.attitudeSpread * problem.attitudeSpread);
   }
   ce.initialCovariance = diag.asDiagonal();
+  ce.project = [m](Eigen::VectorXd& z, const Eigen::VectorXd& mean) {
+    for (int i = 0; i < m; ++i) {
+      auto q = z.segment<4>(7 * i + 3);
+      const double n = q.norm();
+      if (n < 1e-9) {
+        q = mean.segment<4>(7 * i + 3).normalized();
+      } else {
+        q /= n;
+      }
+      if (q.dot(mean.segment<4>(7 * i + 3)) < 0.0) {
+        q = -q;  // q and −q are one rotation: stay on the mean's hemisphere
+      }
+    }
+  };
   Plan out;
   // Seeding: RRT* paths through the obstacles as further components of p_0, beside the
   // broad Gaussian (docs/engine.md, Planning).
@@ -585,7 +567,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
                             boundary.goalAttitude, thrustBoundary.goalPosition, o, stop);
       if (path) {
         means.push_back(
-            waypointsAlong(*path, coding, *gen, *problem.collision, pathAttitudes, r, attitudes));
+            waypointsAlong(*path, *gen, *problem.collision, pathAttitudes, r, attitudes));
         covariances.push_back(ce.initialCovariance * kSeedCovarianceScale);
         ++out.seedPaths;
       }
@@ -602,10 +584,9 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
   }
   const PlanningProblem* pp = &problem;
   const AttitudePhases* ph = phases.get();
-  const WaypointCoding* cp = &coding;
-  auto evaluatorsFor = [pp, ph, cp](const TrajectoryGenerator* g) {
-    return [pp, g, ph, cp]() -> std::unique_ptr<SampleEvaluator> {
-      return std::make_unique<WaypointEvaluator>(*pp, *cp, *g, *ph);
+  auto evaluatorsFor = [pp, ph](const TrajectoryGenerator* g) {
+    return [pp, g, ph]() -> std::unique_ptr<SampleEvaluator> {
+      return std::make_unique<WaypointEvaluator>(*pp, *g, *ph);
     };
   };
 
@@ -632,7 +613,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     Evaluation best;  // of bestZ over grid.at(bestIndex)
     long bestIndex = index;
     TrajectoryGenerator searchModel = *gen;  // moved along T by the line searches
-    WaypointEvaluator search(problem, coding, searchModel, *phases);
+    WaypointEvaluator search(problem, searchModel, *phases);
     if (stop.stop_requested()) {
       out.optimizerStatus = CrossEntropyStatus::Cancelled;
     }
@@ -731,8 +712,8 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
                      : PlanStatus::NoFeasiblePlan;
     return out;
   }
-  coding.decode(bestZ, out.waypoints, out.waypointAttitudes);
-  WaypointEvaluator realised(problem, coding, *gen, *phases);
+  decodeWaypoints(bestZ, out.waypoints, out.waypointAttitudes);
+  WaypointEvaluator realised(problem, *gen, *phases);
   const Evaluation e = realised.evaluate(bestZ);
   out.motion = realised.motion();
   const PlanPieces pieces = realised.pieces();

@@ -7,34 +7,18 @@
 #include "planner/cross_entropy.hpp"
 #include "planner/problem.hpp"
 
-/// Planning (§V): cross-entropy optimisation of the waypoints z = (x_i, δ_i), i = 1..m,
-/// z ∈ R^{6m} (WaypointCoding), each sample mapped to exact controls by the trajectory generator
-/// and scored by its cost; samples that violate a constraint are discarded by the optimizer. A free
-/// horizon T is optimised in alternation with the waypoints (see plan()). The problem and result
-/// types are in problem.hpp.
+/// Planning (§V): cross-entropy optimisation of the waypoints z = (x_i, q_i), i = 1..m,
+/// z ∈ R^{7m}, each sample mapped to exact controls by the trajectory generator and
+/// scored by its cost; samples that violate a constraint are discarded by the optimizer.
+/// A free horizon T is optimised in alternation with the waypoints (see plan()).
+/// The problem and result types are in problem.hpp.
 namespace cubeplan::planner {
 
-/// The spline planners' samples: z = (x_i, δ_i), i = 1..m, z ∈ R^{6m}, with the waypoint
-/// attitude R_i = R_ref,i ⊞ δ_i = R_ref,i exp(δ_i) (so3::plus): the rotation vector δ_i is
-/// sampled in the tangent space of a fixed reference attitude, so every sample is a
-/// rotation (no repair) and the elite's mean is taken in that tangent space.
-struct WaypointCoding {
-  std::vector<Eigen::Matrix3d> reference;  ///< R_ref,i, one per waypoint
-
-  int waypoints() const { return static_cast<int>(reference.size()); }
-  /// Positions (3 × m) and rotations of z (6m numbers).
-  void decode(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
-              std::vector<Eigen::Matrix3d>& attitudes) const;
-  /// z of the given waypoints (δ_i = R_i ⊟ R_ref,i, ‖δ_i‖ ≤ π).
-  Eigen::VectorXd encode(const Eigen::Matrix3Xd& positions,
-                         const std::vector<Eigen::Matrix3d>& attitudes) const;
-};
-
-/// The coding plan(problem) uses for a spline problem: the references are the attitudes
-/// of its initial mean, on the geodesic from the thrust phase's start attitude to the
-/// goal attitude (TrajectoryGenerator::straightLineWaypoints). Throws InvalidInput for a
-/// problem plan() would refuse.
-WaypointCoding waypointCoding(const PlanningProblem& problem);
+/// Decodes z into waypoint positions and rotations (quaternions normalised).
+void decodeWaypoints(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
+                     std::vector<Eigen::Matrix3d>& attitudes);
+Eigen::VectorXd encodeWaypoints(const Eigen::Matrix3Xd& positions,
+                                const std::vector<Eigen::Matrix3d>& attitudes);
 
 /// One optimizer iteration as geometry, copied out of the observer call (safe to keep and
 /// to hand to another thread): each sample's path as the polyline start → waypoints →

@@ -92,10 +92,7 @@ struct PlanningProblem {
   /// half the larger of 0.5 m and the start–goal distance, so that the ±2σ region covers
   /// the workspace between and around them.
   double positionSpread = 0.0;
-  /// Spread of the initial waypoint attitudes, given as a quaternion component's standard
-  /// deviation: the spline planners sample rotation vectors with σ = 2 × this, rad (a
-  /// small rotation δ is the quaternion (1, δ/2)); planar samples θ with the same σ.
-  double attitudeSpread = 0.3;
+  double attitudeSpread = 0.3;  ///< of each quaternion component
   /// Air table: plan in the plane z = start z with pose (x, y, θ) (planner/planar.hpp);
   /// any layout that controls τ_z, f_x, f_y in both senses.
   bool planar = false;

@@ -151,14 +151,6 @@ Matrix3d fromQuaternion(const Quaterniond& q, const char* field) {
   return Quaterniond(q.coeffs() / n).toRotationMatrix();
 }
 
-Matrix3d plus(const Matrix3d& R, const Vector3d& delta) {
-  return R * exp(delta);
-}
-
-Vector3d minus(const Matrix3d& R2, const Matrix3d& R1) {
-  return log(R1.transpose() * R2);
-}
-
 double angleBetween(const Matrix3d& R1, const Matrix3d& R2) {
   return log(R1.transpose() * R2).norm();
 }

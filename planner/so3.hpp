@@ -46,11 +46,6 @@ Quaterniond toQuaternion(const Matrix3d& R);
 /// Throws InvalidInput(field) when it is zero or not finite.
 Matrix3d fromQuaternion(const Quaterniond& q, const char* field = "quaternion");
 
-/// R ⊞ δ = R exp(δ): R perturbed by the rotation vector δ in body axes (its tangent space).
-Matrix3d plus(const Matrix3d& R, const Vector3d& delta);
-/// R2 ⊟ R1 = log(R1ᵀ R2), the inverse of plus: plus(R1, minus(R2, R1)) = R2, ‖·‖ ≤ π.
-Vector3d minus(const Matrix3d& R2, const Matrix3d& R1);
-
 /// Angle of the rotation R1ᵀ R2, in radians, in [0, π].
 double angleBetween(const Matrix3d& R1, const Matrix3d& R2);
 

@@ -4,12 +4,10 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
-#include <random>
 
 #include "planner/constraints.hpp"
 #include "planner/errors.hpp"
 #include "planner/planning.hpp"
-#include "planner/so3.hpp"
 #include "planner/verification.hpp"
 
 namespace cp = cubeplan::planner;
@@ -72,48 +70,6 @@ cp::PlanningProblem reconfiguration(const cp::ThrusterLayout& layout) {
 }
 
 }  // namespace
-
-TEST(Planning, WaypointAttitudesAreSampledInTheTangentSpaceOfTheStraightLine) {
-  // z = (x_i, δ_i), 6 numbers per waypoint: the initial mean has δ = 0 at the straight
-  // line's attitudes, any z decodes to rotations (nothing to repair), and encode inverts
-  // decode.
-  cp::PlanningProblem p = reconfiguration(cp::ThrusterLayout::t10());
-  p.goalAttitudeFree = false;
-  p.boundary.goalAttitude = Eigen::AngleAxisd(1.0, Vector3d(0, 0, 1)).toRotationMatrix();
-  const cp::WaypointCoding coding = cp::waypointCoding(p);
-  const int m = p.generator.waypoints;
-  ASSERT_EQ(coding.waypoints(), m);
-  for (int i = 0; i < m; ++i) {  // the geodesic from start to goal attitude
-    const double f = (i + 1.0) / (m + 1.0);
-    EXPECT_LT((coding.reference[static_cast<std::size_t>(i)] -
-               Eigen::AngleAxisd(f, Vector3d(0, 0, 1)).toRotationMatrix())
-                  .norm(),
-              1e-12);
-  }
-  std::mt19937_64 rng(3);
-  std::normal_distribution<double> normal(0.0, 0.6);
-  for (int k = 0; k < 50; ++k) {
-    Eigen::VectorXd z(6 * m);
-    for (Eigen::Index j = 0; j < z.size(); ++j) {
-      z[j] = normal(rng);
-    }
-    Eigen::Matrix3Xd x;
-    std::vector<Matrix3d> R;
-    coding.decode(z, x, R);
-    ASSERT_EQ(R.size(), static_cast<std::size_t>(m));
-    for (int i = 0; i < m; ++i) {
-      EXPECT_EQ(x.col(i), z.segment<3>(6 * i));
-      EXPECT_TRUE(cp::so3::isRotation(R[static_cast<std::size_t>(i)]));
-    }
-    bool small = true;  // encode returns the δ of norm ≤ π
-    for (int i = 0; i < m; ++i) {
-      small = small && z.segment<3>(6 * i + 3).norm() < 3.0;
-    }
-    if (small) {
-      EXPECT_LT((coding.encode(x, R) - z).norm(), 1e-9);
-    }
-  }
-}
 
 TEST(Planning, AcsPlusZGoesAroundTheObstacleAndTheControlsExecuteOpenLoop) {
   const cp::PlanningProblem p = reconfiguration(cp::ThrusterLayout::acsPlusZ());
@@ -403,7 +359,7 @@ TEST(PlanningFreeHorizon, TheHorizonStaysInRangeOnTheStepGrid) {
 
 TEST(PlanningFreeHorizon, IterationsContinueAcrossTheStages) {
   // The observer and plan.iterations see one run: iterations numbered 0, 1, 2, … within
-  // the iteration limit, time and best cost so far monotone, samples of 6m coordinates
+  // the iteration limit, time and best cost so far monotone, samples of 7m coordinates
   // that iterationPaths turns into polylines.
   const cp::PlanningProblem p = freeHorizon(100.0);
   const int m = p.generator.waypoints;
@@ -411,14 +367,14 @@ TEST(PlanningFreeHorizon, IterationsContinueAcrossTheStages) {
   const cp::Plan plan = cp::plan(p, [&](const cp::CrossEntropyIteration& it) {
     seen.push_back(it.statistics);
     ASSERT_EQ(it.samples.size(), static_cast<std::size_t>(p.optimizer.samples));
-    EXPECT_EQ(it.samples[0].size(), 6 * m);
+    EXPECT_EQ(it.samples[0].size(), 7 * m);
     if (it.statistics.bestCost < std::numeric_limits<double>::infinity()) {
       EXPECT_EQ(it.best.cost, it.statistics.bestCost);
     }
     const cp::IterationPaths paths = cp::iterationPaths(p, it);
     ASSERT_EQ(paths.samples.size(), it.samples.size());
     for (int i = 0; i < m; ++i)
-      EXPECT_EQ(paths.samples[0].col(i + 1), it.samples[0].segment<3>(6 * i));
+      EXPECT_EQ(paths.samples[0].col(i + 1), it.samples[0].segment<3>(7 * i));
   });
   ASSERT_EQ(plan.status, cp::PlanStatus::Planned);
   ASSERT_EQ(seen.size(), plan.iterations.size());

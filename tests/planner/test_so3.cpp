@@ -64,23 +64,6 @@ TEST(So3, ExpOfLogRecoversRotationIncludingNearZeroAndPi) {
   }
 }
 
-TEST(So3, PlusAndMinusAreInverseInTheTangentSpace) {
-  // R ⊞ δ = R exp(δ) perturbs in body axes; (R ⊞ δ) ⊟ R = δ for ‖δ‖ < π, and
-  // R1 ⊞ (R2 ⊟ R1) = R2 for any two rotations.
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> angle(0.0, 3.1);
-  for (int k = 0; k < 200; ++k) {
-    const Matrix3d R = so3::exp(angle(rng) * randomAxis(rng));
-    const Vector3d d = angle(rng) * randomAxis(rng);
-    const Matrix3d P = so3::plus(R, d);
-    EXPECT_TRUE(so3::isRotation(P));
-    EXPECT_TRUE(P.isApprox(R * so3::exp(d), 1e-14));
-    EXPECT_LT((so3::minus(P, R) - d).norm(), 1e-9 * (1.0 + 1.0 / (3.2 - d.norm())));
-    const Matrix3d R2 = so3::exp(angle(rng) * randomAxis(rng));
-    EXPECT_LT((so3::plus(R, so3::minus(R2, R)) - R2).norm(), 1e-12);
-  }
-}
-
 TEST(So3, LogNearZeroKeepsRelativePrecision) {
   const Vector3d r(3e-9, -1e-9, 2e-9);
   EXPECT_LT((so3::log(so3::exp(r)) - r).norm(), 1e-15 * 1e-8 + 1e-22);

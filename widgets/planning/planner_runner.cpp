@@ -42,9 +42,8 @@ void drawAsTrajectories(const planner::PlanningProblem& problem, planner::Iterat
   Eigen::Matrix3Xd positions;
   std::vector<Eigen::Matrix3d> attitudes;
   const double T = problem.generator.horizon;
-  planner::WaypointCoding coding;
   auto trajectory = [&](const Eigen::VectorXd& z, Eigen::Matrix3Xd& out) {
-    coding.decode(z, positions, attitudes);
+    planner::decodeWaypoints(z, positions, attitudes);
     if (positions.cols() != problem.generator.waypoints) {
       return;
     }
@@ -55,7 +54,6 @@ void drawAsTrajectories(const planner::PlanningProblem& problem, planner::Iterat
     }
   };
   try {
-    coding = planner::waypointCoding(problem);
     for (std::size_t i = 0; i < paths.samples.size() && i < it.samples.size(); ++i) {
       trajectory(it.samples[i], paths.samples[i]);
     }
