@@ -12,6 +12,7 @@
 
 #include "planner/attitude_phases.hpp"
 #include "planner/burn_plan.hpp"
+#include "planner/constraints.hpp"
 #include "planner/errors.hpp"
 #include "planner/geometric_seed.hpp"
 #include "planner/planar.hpp"
@@ -25,83 +26,12 @@ namespace {
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
-void requireUnit(const Vector3d& v, const std::string& field) {
-  if (!v.allFinite() || v.norm() < 1e-9) {
-    throw InvalidInput(field, "must be a finite non-zero direction");
-  }
-}
-
-void validateCone(const ConeConstraint& c, const std::string& field) {
-  requireUnit(c.axis, field + ".axis");
-  requireUnit(c.sensor, field + ".sensor");
-  requireFinite(c.halfAngle, field + ".half_angle");
-  if (c.halfAngle <= 0.0 || c.halfAngle >= std::acos(-1.0)) {
-    throw InvalidInput(field + ".half_angle", "must lie strictly between 0 and 180 degrees");
-  }
-}
-
-// Bounds on the linear and angular acceleration any admissible control can produce
-// (used by the collision sweep). External forces are added by the caller per sample.
-struct AccelerationBounds {
-  double linear = 0.0;   // m/s² from the thrusters
-  double angular = 0.0;  // rad/s² from thrusters and ACS, plus gyroscopic terms
-};
-
-AccelerationBounds accelerationBounds(const Vehicle& v, const ThrusterLayout& layout,
-                                      double maxRate) {
-  AccelerationBounds b;
-  double torque = 0.0;
-  for (const Thruster& t : layout.thrusters()) {
-    b.linear += t.maxThrust / v.mass;
-    torque += t.position.cross(t.direction).norm() * t.maxThrust;
-  }
-  if (layout.acs()) {
-    torque += std::sqrt(3.0) * layout.acs()->maxTorque;
-  }
-  const double jMin = v.inertia.minCoeff();
-  const double jMax = v.inertia.maxCoeff();
-  const double gyro = std::isfinite(maxRate) ? jMax * maxRate * maxRate : 0.0;
-  b.angular = (torque + gyro) / jMin;
-  return b;
-}
-
 // Free horizon: cross-entropy stages (each followed by a line search over T), and the
 // stride between their seeds (any values are valid seeds; the stride is 2⁶⁴/φ).
 constexpr int kHorizonStages = 3;
 constexpr std::uint64_t kSeedStride = 0x9E3779B97F4A7C15ULL;
 // Seeding: each seeded component's covariance is the broad one scaled by this (σ / 10).
 constexpr double kSeedCovarianceScale = 1e-2;
-
-std::string seconds(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g s", v);
-  return buf;
-}
-
-// The horizons a free-horizon plan may take: T_i = k·h for the whole k ≥ 1 with
-// min ≤ k·h ≤ max (i = 0 … size − 1, in increasing order).
-class HorizonGrid {
- public:
-  HorizonGrid(const HorizonRange& range, double step)
-      : range_(range),
-        step_(step),
-        lo_(std::max(1.0, std::ceil(range.min / step - 1e-9))),
-        hi_(std::floor(range.max / step + 1e-9)) {}
-
-  bool empty() const { return !(hi_ >= lo_); }
-  long size() const { return empty() ? 0 : static_cast<long>(hi_ - lo_) + 1; }
-  double at(long i) const {  // k·h, kept within [min, max] against the tolerant ceil/floor
-    return std::clamp((lo_ + static_cast<double>(i)) * step_, range_.min, range_.max);
-  }
-  long indexOf(double T) const {  // of the grid horizon nearest to T
-    return static_cast<long>(std::clamp(std::round(T / step_), lo_, hi_) - lo_);
-  }
-
- private:
-  HorizonRange range_;
-  double step_;
-  double lo_, hi_;  // whole numbers, as doubles
-};
 
 // The pieces of one sampled plan: start slew, thrust phase, end slew (the slews empty
 // for layouts without attitude phases). Each piece includes both of its ends.
@@ -142,14 +72,14 @@ constexpr std::size_t kScreenCollisionStride = 4;
 class WaypointEvaluator final : public SampleEvaluator {
  public:
   WaypointEvaluator(const PlanningProblem& p, const TrajectoryGenerator& g,
-                    const AttitudePhases& phases, const AccelerationBounds& a)
-      : problem_(p), gen_(g), phases_(phases), accel_(a) {}
+                    const AttitudePhases& phases)
+      : problem_(p), gen_(g), phases_(phases), scorer_(p) {}
 
   Evaluation screen(const Eigen::VectorXd& z) override {
     decodeWaypoints(z, positions_, attitudes_);
     gen_.generate(positions_, attitudes_, motion_, traj_, kScreenStride);
     const PlanPieces coarse = pieces(kScreenStride);
-    Evaluation e = score(problem_, gen_, coarse, piecewiseMetrics(gen_, coarse), accel_, false);
+    Evaluation e = score(problem_, gen_, coarse, piecewiseMetrics(gen_, coarse), scorer_, false);
     if (e.violation > 0.0) {
       return e;
     }
@@ -182,7 +112,7 @@ class WaypointEvaluator final : public SampleEvaluator {
     gen_.generate(positions_, attitudes_, motion_, traj_);
     const PlanPieces pp = pieces();
     const Metrics m = piecewiseMetrics(gen_, pp);
-    return score(problem_, gen_, pp, m, accel_, true);
+    return score(problem_, gen_, pp, m, scorer_, true);
   }
 
   // Samples the phases of the motion just generated into traj_ and lists the pieces.
@@ -207,63 +137,26 @@ class WaypointEvaluator final : public SampleEvaluator {
 
   static Evaluation score(const PlanningProblem& problem, const TrajectoryGenerator& gen,
                           const PlanPieces& pieces, const Metrics& m,
-                          const AccelerationBounds& accel, bool collisions) {
+                          const ConstraintScorer& scorer, bool collisions) {
     const auto n = static_cast<double>(pieces.pointCount());
-    const PlanningConstraints& c = problem.constraints;
-    const double maxRate = std::min(c.maxRate, gen.layout().maxRate());
-    // Violation: the fraction of samples breaking each constraint plus how far the
-    // worst one goes, so that the optimizer's fallback can rank infeasible samples.
-    double violation =
-        (m.allocationFailures + m.thrustViolations + m.torqueViolations + m.singularSamples) / n;
-    int rateBad = 0, speedBad = 0, coneBad = 0;
-    double rateExcess = 0.0, speedExcess = 0.0, coneExcess = 0.0;
+    // Violation (constraints.hpp): the fraction of samples breaking each constraint plus
+    // how far the worst one goes, so that the optimizer's fallback can rank infeasible
+    // samples.
+    double violation = ConstraintScorer::violation(m, n);
+    ConstraintTally tally;
     for (int i = 0; i < pieces.count; ++i) {
-      for (const TrajectoryPoint& p : pieces.pieces[static_cast<std::size_t>(i)]->points) {
-        const double w = p.state.w.norm();
-        if (w > maxRate) {
-          ++rateBad;
-          rateExcess = std::max(rateExcess, w / maxRate - 1.0);
-        }
-        const double s = p.state.v.norm();
-        if (s > c.maxSpeed) {
-          ++speedBad;
-          speedExcess = std::max(speedExcess, s / c.maxSpeed - 1.0);
-        }
-        if (c.fieldOfView) {
-          const double g = c.fieldOfView->axis.dot(p.state.R * c.fieldOfView->sensor) -
-                           std::cos(c.fieldOfView->halfAngle);
-          if (g < 0.0) {
-            ++coneBad;
-            coneExcess = std::max(coneExcess, -g);
-          }
-        }
-        if (c.keepOut) {
-          const double g =
-              std::cos(c.keepOut->halfAngle) - c.keepOut->axis.dot(p.state.R * c.keepOut->sensor);
-          if (g < 0.0) {
-            ++coneBad;
-            coneExcess = std::max(coneExcess, -g);
-          }
-        }
-      }
+      scorer.addAll(pieces.pieces[static_cast<std::size_t>(i)]->points, tally);
     }
-    violation += (rateBad + speedBad + coneBad) / n + rateExcess + speedExcess + coneExcess;
+    violation += ConstraintScorer::violation(tally, n);
     // Collision checks are the expensive part: only for samples that pass the rest.
     if (collisions && violation <= 0.0 && problem.collision) {
-      const TrajectoryPoint& front = pieces.pieces[0]->points.front();
-      const double fext =
-          problem.environment.model == Environment::Model::None
-              ? 0.0
-              : 2.0 *
-                    problem.environment.force(front.state.x, front.state.v, gen.vehicle().mass)
-                        .norm() /
-                    gen.vehicle().mass;
+      const double aMax =
+          scorer.sweepAcceleration(pieces.pieces[0]->points.front().state, m.peakSpeed);
       int hits = 0;
       for (int i = 0; i < pieces.count; ++i) {
-        hits += countCollisions(*problem.collision, *pieces.pieces[static_cast<std::size_t>(i)],
-                                c.clearance, accel.linear + fext + 1e-6, accel.angular);
+        hits += scorer.collisions(*pieces.pieces[static_cast<std::size_t>(i)], aMax);
       }
-      violation += hits / n + (hits > 0 ? 1.0 : 0.0);
+      violation += ConstraintScorer::collisionViolation(hits, n);
     }
     Evaluation e;
     e.violation = violation;
@@ -303,7 +196,7 @@ class WaypointEvaluator final : public SampleEvaluator {
   const PlanningProblem& problem_;
   const TrajectoryGenerator& gen_;
   const AttitudePhases& phases_;
-  AccelerationBounds accel_;
+  ConstraintScorer scorer_;
   Eigen::Matrix3Xd positions_;
   std::vector<Matrix3d> attitudes_;
   Motion motion_;
@@ -333,25 +226,6 @@ void appendPiece(SampledTrajectory& out, const SampledTrajectory& piece, double 
   out.singular = out.singular || piece.singular;
 }
 
-// The optimizer's ranking: feasible before infeasible; feasible by cost, infeasible by
-// violation, then cost (NaN violations and non-finite costs rank last, as there).
-bool better(const Evaluation& a, const Evaluation& b) {
-  auto violation = [](const Evaluation& e) {
-    return std::isnan(e.violation) ? std::numeric_limits<double>::infinity() : e.violation;
-  };
-  auto cost = [](const Evaluation& e) {
-    return std::isfinite(e.cost) ? e.cost : std::numeric_limits<double>::infinity();
-  };
-  const bool fa = violation(a) <= 0.0, fb = violation(b) <= 0.0;
-  if (fa != fb) {
-    return fa;
-  }
-  if (!fa && violation(a) != violation(b)) {
-    return violation(a) < violation(b);
-  }
-  return cost(a) < cost(b);
-}
-
 // Line search over the horizon grid for fixed waypoints: `evaluate(T)` scores them over
 // horizon T. Starts from the grid index `index` whose evaluation is `best`; returns the
 // index of the best-ranking horizon found (`best` updated), changing only for a strictly
@@ -363,7 +237,7 @@ long searchHorizon(const HorizonGrid& grid, const std::function<Evaluation(doubl
   long bestIndex = index;
   auto probe = [&](long i) {
     const Evaluation e = evaluate(grid.at(i));
-    if (better(e, best)) {
+    if (ranksBefore(e, best)) {
       best = e;
       bestIndex = i;
     }
@@ -399,7 +273,7 @@ long searchHorizon(const HorizonGrid& grid, const std::function<Evaluation(doubl
     const long b = std::max(a + 1, lo + std::lround(r * span));  // lo < a < b ≤ hi
     const Evaluation ea = probe(a);
     const Evaluation eb = probe(b);
-    if (better(ea, eb)) {
+    if (ranksBefore(ea, eb)) {
       hi = b - 1;
     } else {
       lo = a + 1;
@@ -550,139 +424,6 @@ Eigen::VectorXd waypointsAlong(const GeometricPath& path, const TrajectoryGenera
 
 }  // namespace
 
-void PlanningConstraints::validate() const {
-  if (std::isnan(maxSpeed) || maxSpeed <= 0.0) {
-    throw InvalidInput("constraints.max_speed", "must be positive");
-  }
-  if (std::isnan(maxRate) || maxRate <= 0.0) {
-    throw InvalidInput("constraints.max_rate", "must be positive");
-  }
-  requireNonNegative(clearance, "constraints.clearance");
-  if (fieldOfView) {
-    validateCone(*fieldOfView, "constraints.field_of_view");
-  }
-  if (keepOut) {
-    validateCone(*keepOut, "constraints.sun_keep_out");
-  }
-}
-
-void SeedingSettings::validate() const {
-  if (iterations < 1) {
-    throw InvalidInput("planner.seeding_iterations",
-                       "must be at least 1, got " + std::to_string(iterations));
-  }
-  if (paths < 1 || paths > 16) {
-    throw InvalidInput("planner.seeding_paths",
-                       "must be between 1 and 16, got " + std::to_string(paths));
-  }
-}
-
-const char* toString(SeedingMethod method) {
-  switch (method) {
-    case SeedingMethod::None:
-      return "none";
-    case SeedingMethod::RrtStar:
-      return "rrt_star";
-  }
-  return "unknown";
-}
-
-void PlanningProblem::validate() const {
-  vehicle.validate();
-  environment.validate();
-  boundary.validate();
-  generator.validate();
-  constraints.validate();
-  optimizer.validate();
-  seeding.validate();
-  if (seeding.method != SeedingMethod::None &&
-      (planar || layout.mode() == ActuationMode::Underactuated)) {
-    throw InvalidInput("planner.seeding",
-                       std::string("RRT* seeding is available for the spline planners (fully "
-                                   "actuated and single-axis layouts), not for ") +
-                           (planar ? "the air table" : "burn-coast planning (this layout)") +
-                           "; use \"none\"");
-  }
-  requireNonNegative(positionSpread, "planner.position_spread");
-  requirePositive(attitudeSpread, "planner.attitude_spread");
-  if (cost == CostModel::TimeFuel) {
-    requireNonNegative(lambda, "cost.lambda");
-  }
-  if (generator.waypoints < 1) {
-    throw InvalidInput("planner.waypoints", "planning needs at least one waypoint");
-  }
-  if (freeHorizon) {
-    const HorizonRange& r = *freeHorizon;
-    requireNonNegative(r.min, "horizon.min");
-    requirePositive(r.max, "horizon.max");
-    if (r.min > r.max) {
-      throw InvalidInput("horizon.min", "must not exceed horizon.max = " + seconds(r.max) +
-                                            ", got " + seconds(r.min));
-    }
-    if (generator.horizon < r.min || generator.horizon > r.max) {
-      throw InvalidInput("horizon.duration", "the initial guess must lie within [min, max] = [" +
-                                                 seconds(r.min) + ", " + seconds(r.max) +
-                                                 "], got " + seconds(generator.horizon));
-    }
-    if (HorizonGrid(r, generator.controlStep).empty()) {
-      throw InvalidInput(
-          "horizon.max",
-          "the range [min, max] = [" + seconds(r.min) + ", " + seconds(r.max) +
-              "] holds no whole number of control steps (h = " + seconds(generator.controlStep) +
-              "); widen it or shorten planner.control_step");
-    }
-  }
-}
-
-const char* toString(PlanStatus status) {
-  switch (status) {
-    case PlanStatus::Planned:
-      return "planned";
-    case PlanStatus::NoFeasiblePlan:
-      return "no_feasible_plan";
-    case PlanStatus::Cancelled:
-      return "cancelled";
-  }
-  return "unknown";
-}
-
-const char* toString(PlanMethod method) {
-  switch (method) {
-    case PlanMethod::Flatness:
-      return "flatness";
-    case PlanMethod::Inversion:
-      return "inversion";
-    case PlanMethod::BurnCoast:
-      return "burn_coast";
-    case PlanMethod::Planar:
-      return "planar";
-  }
-  return "unknown";
-}
-
-void checkStartAndGoal(const PlanningProblem& problem, const Matrix3d& goalAttitude) {
-  if (!problem.collision) {
-    return;
-  }
-  const BoundaryConditions& boundary = problem.boundary;
-  const double c0 = problem.collision->clearance(boundary.start.R, boundary.start.x);
-  if (c0 < problem.constraints.clearance) {
-    throw InvalidInput("start.position",
-                       c0 < 0.0 ? "the vehicle at the start intersects an obstacle"
-                                : "the vehicle at the start is closer to an obstacle than "
-                                  "constraints.clearance");
-  }
-  // At the goal attitude as given (for a single-axis vehicle the desired one; the
-  // trajectory check covers the attitude the plan actually reaches).
-  const double cg = problem.collision->clearance(goalAttitude, boundary.goalPosition) -
-                    problem.constraints.clearance;
-  if (cg < 0.0) {
-    throw InvalidInput("goal.position",
-                       "the vehicle at the goal intersects an obstacle (or is closer than "
-                       "constraints.clearance): the goal is unreachable");
-  }
-}
-
 IterationPaths iterationPaths(const PlanningProblem& problem,
                               const CrossEntropyIteration& iteration) {
   const BoundaryConditions& b = problem.boundary;
@@ -744,40 +485,6 @@ Eigen::VectorXd encodeWaypoints(const Eigen::Matrix3Xd& positions,
     z.segment<4>(7 * i + 3) << q.w(), q.x(), q.y(), q.z();
   }
   return z;
-}
-
-int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, double clearance,
-                    double aMax, double alphaMax) {
-  const double r = world.boundingRadius();
-  const auto n = static_cast<int>(traj.points.size());
-  int hits = 0;
-  // Sweep radius of a block [k0, k1] tested at its middle sample c: every vehicle point
-  // stays within s(‖v_c‖ + ‖ω_c‖r) + s²/2 (a_max + ω̇_max r) of its place at t_c, with
-  // s = the longest time from t_c to the block's ends (plus half a sample gap at either
-  // end, which the neighbouring blocks do not cover).
-  auto test = [&](auto&& self, int k0, int k1) -> void {
-    const int c = (k0 + k1) / 2;
-    const TrajectoryPoint& p = traj.points[c];
-    const double before = k0 > 0 ? 0.5 * (traj.points[k0].t - traj.points[k0 - 1].t) : 0.0;
-    const double after = k1 < n - 1 ? 0.5 * (traj.points[k1 + 1].t - traj.points[k1].t) : 0.0;
-    const double s = std::max(p.t - traj.points[k0].t + before, traj.points[k1].t - p.t + after);
-    const double sweep =
-        s * (p.state.v.norm() + p.state.w.norm() * r) + 0.5 * s * s * (aMax + alphaMax * r);
-    if (!world.intersects(p.state.R, p.state.x, clearance + sweep)) {
-      return;
-    }
-    if (k0 == k1) {
-      ++hits;
-      return;
-    }
-    self(self, k0, c);
-    self(self, c + 1, k1);
-  };
-  constexpr int kBlock = 8;
-  for (int k0 = 0; k0 < n; k0 += kBlock) {
-    test(test, k0, std::min(n - 1, k0 + kBlock - 1));
-  }
-  return hits;
 }
 
 Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer& observer,
@@ -875,14 +582,11 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     out.seedingSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - seedingStarted).count();
   }
-  const AccelerationBounds accel =
-      accelerationBounds(problem.vehicle, problem.layout,
-                         std::min(problem.constraints.maxRate, problem.layout.maxRate()));
   const PlanningProblem* pp = &problem;
   const AttitudePhases* ph = phases.get();
-  auto evaluatorsFor = [pp, ph, accel](const TrajectoryGenerator* g) {
-    return [pp, g, ph, accel]() -> std::unique_ptr<SampleEvaluator> {
-      return std::make_unique<WaypointEvaluator>(*pp, *g, *ph, accel);
+  auto evaluatorsFor = [pp, ph](const TrajectoryGenerator* g) {
+    return [pp, g, ph]() -> std::unique_ptr<SampleEvaluator> {
+      return std::make_unique<WaypointEvaluator>(*pp, *g, *ph);
     };
   };
 
@@ -909,7 +613,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     Evaluation best;  // of bestZ over grid.at(bestIndex)
     long bestIndex = index;
     TrajectoryGenerator searchModel = *gen;  // moved along T by the line searches
-    WaypointEvaluator search(problem, searchModel, *phases, accel);
+    WaypointEvaluator search(problem, searchModel, *phases);
     if (stop.stop_requested()) {
       out.optimizerStatus = CrossEntropyStatus::Cancelled;
     }
@@ -941,7 +645,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       if (observer) {
         optimizer.setObserver([&](const CrossEntropyIteration& it) {
           const CrossEntropyStatistics c = continued(it.statistics);
-          const bool keep = carriedZ.size() > 0 && better(carried, it.best);
+          const bool keep = carriedZ.size() > 0 && ranksBefore(carried, it.best);
           observer(CrossEntropyIteration{c, it.samples, it.evaluations, it.elite,
                                          keep ? carriedZ : it.bestZ, keep ? carried : it.best,
                                          it.mixture});
@@ -956,7 +660,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       if (result.bestZ.size() == 0) {
         break;  // cancelled before a sample was evaluated
       }
-      if (bestZ.size() == 0 || better(result.best, best)) {
+      if (bestZ.size() == 0 || ranksBefore(result.best, best)) {
         bestZ = result.bestZ;
         best = result.best;
         bestIndex = index;
@@ -973,7 +677,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
             return search.evaluate(result.bestZ);
           },
           index, e, stop);
-      if (better(e, best)) {
+      if (ranksBefore(e, best)) {
         bestZ = result.bestZ;
         best = e;
         bestIndex = next;
@@ -1009,7 +713,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     return out;
   }
   decodeWaypoints(bestZ, out.waypoints, out.waypointAttitudes);
-  WaypointEvaluator realised(problem, *gen, *phases, accel);
+  WaypointEvaluator realised(problem, *gen, *phases);
   const Evaluation e = realised.evaluate(bestZ);
   out.motion = realised.motion();
   const PlanPieces pieces = realised.pieces();
