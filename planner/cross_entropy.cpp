@@ -387,7 +387,7 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
   std::vector<int> order(static_cast<std::size_t>(N));
   std::vector<int> all(static_cast<std::size_t>(N));
   std::iota(all.begin(), all.end(), 0);
-  std::vector<int> pending, batch;
+  std::vector<int> pending, batch, fresh;
   // Provisional samples are evaluated in batches of at least this many (parallel work).
   constexpr int kMinBatch = 16;
   std::vector<int> elite;
@@ -406,6 +406,13 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
     }
   };
 
+  // Carried elite: the feasible elite members of the previous iteration, kept (with their
+  // evaluations) in samples[0, carried) of the next one, so that only N − carried samples
+  // are drawn and evaluated and the elite is the best of all samples seen recently.
+  int carried = 0;
+  std::vector<Eigen::VectorXd> carriedZ;
+  std::vector<Evaluation> carriedE;
+
   bool finished = false;
   for (int j = 0; j < s.maxIterations && !finished; ++j) {
     if (stop.stop_requested()) {
@@ -413,8 +420,15 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
       finished = true;
       break;
     }
+    carried = static_cast<int>(carriedZ.size());
+    for (int i = 0; i < carried; ++i) {
+      samples[i] = carriedZ[i];
+      evaluations[i] = carriedE[i];
+      done[i] = 1;
+    }
+    fresh.assign(all.begin() + carried, all.end());
     // 1. Sample sequentially with the one generator, and project.
-    for (int i = 0; i < N; ++i) {
+    for (int i = carried; i < N; ++i) {
       Eigen::VectorXd& z = samples[i];
       const int k = current.sample(rng, z);
       if (problem.project) {
@@ -426,8 +440,8 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
     }
     // 2. Evaluate in parallel: screen every sample, then evaluate the provisional ones
     // that can still enter the elite, in order of screened cost.
-    bool complete = pool.evaluate(samples, all, true, evaluations, done, stop);
-    for (int i = 0; i < N; ++i) {
+    bool complete = pool.evaluate(samples, fresh, true, evaluations, done, stop);
+    for (int i = carried; i < N; ++i) {
       if (done[i]) {
         evaluations[i] = sanitize(evaluations[i], samples[i]);
       }
@@ -435,7 +449,7 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
     if (complete) {
       pending.clear();
       int feasibleSoFar = 0;
-      for (int i = 0; i < N; ++i) {
+      for (int i = carried; i < N; ++i) {
         pending.push_back(i);
         feasibleSoFar += evaluations[i].feasible() ? 1 : 0;
       }
@@ -444,10 +458,20 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
         return evaluations[a].cost < evaluations[b].cost ||
                (evaluations[a].cost == evaluations[b].cost && a < b);
       });
+      // Carried samples (ascending cost) count towards the elite once they beat the
+      // screened cost of the next provisional sample.
+      int carriedBelow = 0;
+      auto enough = [&](std::size_t next) {
+        while (carriedBelow < carried &&
+               evaluations[carriedBelow].cost <= evaluations[pending[next]].cost) {
+          ++carriedBelow;
+        }
+        return feasibleSoFar + carriedBelow >= eliteTarget;
+      };
       std::size_t next = 0;
-      while (complete && next < pending.size() && feasibleSoFar < eliteTarget) {
-        const auto size =
-            static_cast<std::size_t>(std::max(kMinBatch, eliteTarget - feasibleSoFar));
+      while (complete && next < pending.size() && !enough(next)) {
+        const auto size = static_cast<std::size_t>(
+            std::max(kMinBatch, eliteTarget - feasibleSoFar - carriedBelow));
         batch.assign(
             pending.begin() + static_cast<std::ptrdiff_t>(next),
             pending.begin() + static_cast<std::ptrdiff_t>(std::min(pending.size(), next + size)));
@@ -509,6 +533,14 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
       elite.push_back(i);
     }
     st.eliteSize = static_cast<int>(elite.size());
+    carriedZ.clear();
+    carriedE.clear();
+    for (const int i : elite) {
+      if (evaluations[i].feasible()) {  // ranked first, so the carried are ascending
+        carriedZ.push_back(samples[i]);
+        carriedE.push_back(evaluations[i]);
+      }
+    }
     st.eliteThreshold = elite.empty() ? kInf : evaluations[elite.back()].cost;
 
     // 5.–6. Refit on the elite and smooth.

@@ -17,14 +17,20 @@
 /// optional projection of samples and an evaluator.
 ///
 /// One iteration j:
-///  1. draw N samples sequentially from p_{j−1} with ONE std::mt19937_64 seeded once from
-///     `settings.seed` (so the samples never depend on the thread count), and apply
-///     `problem.project` to each, on the thread that called run();
+///  0. carry the elite: the feasible members of iteration j−1's elite (c of them, best
+///     first) are samples 0..c−1 of iteration j, with their evaluations (they are not
+///     evaluated again: evaluations are deterministic), so the elite is the best of the
+///     new samples and of the best ones kept; c = 0 in the first iteration;
+///  1. draw the other N − c samples sequentially from p_{j−1} with ONE std::mt19937_64
+///     seeded once from `settings.seed` (so the samples never depend on the thread
+///     count), and apply `problem.project` to each, on the thread that called run();
 ///  2. evaluate them in parallel on `threads` workers, each with its own evaluator:
 ///     first SampleEvaluator::screen() for every sample, then evaluate() for the samples
 ///     the screen left provisional, in order of their screened cost (index on ties), in
 ///     batches of at least 16 (never fewer than the elite still lacks), until ⌈ρN⌉ are
-///     feasible or none is left; the provisional samples not needed stay provisional;
+///     feasible (new ones, and carried ones of a cost at most the next provisional
+///     sample's screened cost) or none is left; the provisional samples not needed stay
+///     provisional;
 ///  3. rank them: feasible samples first by (cost, index); then infeasible samples by
 ///     (violation, cost, index);
 ///  4. elite = the ⌈ρN⌉ best feasible samples (infeasible samples are discarded). If
@@ -153,7 +159,7 @@ struct CrossEntropyStatistics {
 /// optimizer's buffers and are valid only during the call: copy what you keep.
 struct CrossEntropyIteration {
   const CrossEntropyStatistics& statistics;
-  std::span<const Eigen::VectorXd> samples;  ///< all N samples, after projection
+  std::span<const Eigen::VectorXd> samples;  ///< all N (carried first), after projection
   std::span<const Evaluation> evaluations;   ///< evaluations[i] belongs to samples[i]
   std::span<const int> elite;                ///< indices into samples, best first
   const Eigen::VectorXd& bestZ;              ///< best sample so far (any-time)

@@ -99,6 +99,46 @@ TEST(CrossEntropy, MinimisesASmoothQuadraticIn10D) {
   EXPECT_LT(r.statistics.back().eliteThreshold, 1e-3 * r.statistics.front().eliteThreshold);
 }
 
+TEST(CrossEntropy, TheFeasibleEliteIsCarriedIntoTheNextIteration) {
+  CrossEntropySettings s;
+  s.samples = 100;
+  s.maxIterations = 6;
+  s.klTolerance = 0.0;
+  s.threads = 2;
+  std::atomic<int> evaluations{0};
+  std::vector<VectorXd> previousElite;
+  std::vector<Evaluation> previousValues;
+  double previousThreshold = std::numeric_limits<double>::infinity();
+  CrossEntropyOptimizer ce(s);
+  ce.setObserver([&](const planner::CrossEntropyIteration& it) {
+    // The previous elite (all feasible here) opens this iteration's samples, best first,
+    // with the same evaluations; the elite is the best of them and the new samples, so
+    // its threshold never rises.
+    ASSERT_LE(previousElite.size(), it.samples.size());
+    for (std::size_t i = 0; i < previousElite.size(); ++i) {
+      EXPECT_EQ(it.samples[i], previousElite[i]);
+      EXPECT_EQ(it.evaluations[i].cost, previousValues[i].cost);
+    }
+    EXPECT_LE(it.statistics.eliteThreshold, previousThreshold);
+    previousThreshold = it.statistics.eliteThreshold;
+    previousElite.clear();
+    previousValues.clear();
+    for (const int i : it.elite) {
+      previousElite.push_back(it.samples[static_cast<std::size_t>(i)]);
+      previousValues.push_back(it.evaluations[static_cast<std::size_t>(i)]);
+    }
+  });
+  const planner::CrossEntropyResult r = ce.run(makeProblem(10, 2.0, [&](const VectorXd& z) {
+    ++evaluations;
+    return quadratic10(z);
+  }));
+  EXPECT_EQ(r.iterations, 6);
+  EXPECT_EQ(evaluations.load(), 100 + 5 * 90);  // carried samples are not evaluated again
+  for (std::size_t j = 1; j < r.statistics.size(); ++j) {
+    EXPECT_LE(r.statistics[j].eliteThreshold, r.statistics[j - 1].eliteThreshold);
+  }
+}
+
 TEST(CrossEntropy, StopsWhenTheDistributionSettles) {
   // A flat-bottomed bowl: once the samples lie inside the flat disc the elite is an
   // arbitrary subset, the distribution stops moving and KL(p_{j−1} ‖ p_j) → noise level.
@@ -354,7 +394,7 @@ TEST(CrossEntropy, ObserverProjectionAndPerThreadEvaluators) {
   const planner::CrossEntropyResult r = ce.run(p);
   EXPECT_EQ(created.load(), 3);
   EXPECT_EQ(calls, 3);
-  EXPECT_EQ(projected, 300);
+  EXPECT_EQ(projected, 100 + 90 + 90);  // the 10 carried elite samples are not drawn again
   EXPECT_EQ(r.status, CrossEntropyStatus::MaxIterations);
 }
 
