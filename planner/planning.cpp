@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <numbers>
 #include <string>
 
 #include "planner/attitude_phases.hpp"
@@ -71,6 +72,11 @@ constexpr int kHorizonStages = 3;
 constexpr std::uint64_t kSeedStride = 0x9E3779B97F4A7C15ULL;
 // Seeding: each seeded component's covariance is the broad one scaled by this (σ / 10).
 constexpr double kSeedCovarianceScale = 1e-2;
+// Detour components of p_0: directions of the bends tried around the start–goal line, how
+// many of the best bends become components, and their covariance as a multiple of Σ0 (σ/4).
+constexpr int kDetourDirections = 8;
+constexpr int kDetourComponents = 8;
+constexpr double kDetourScale = 1.0 / 16.0;
 
 std::string seconds(double v) {
   char buf[32];
@@ -780,6 +786,54 @@ int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, 
   return hits;
 }
 
+// Detour components of p_0 (docs/engine.md, Planning): bends of the straight line (the
+// broad Gaussian's mean μ0) around it, ranked by one evaluation each before the first
+// iteration. A bend moves the interior waypoints by h·sin(π f) along a direction u
+// perpendicular to the start–goal line (f ∈ (0, 1) the waypoint's place along it):
+// kDetourDirections directions, h = σ/2, σ and 3σ/2. The kDetourComponents best bends by
+// the optimizer's ranking share half of p_0's weight, each N(bend, Σ0 · kDetourScale);
+// the broad N(μ0, Σ0) keeps the other half. Returns an empty mixture (p_0 = N(μ0, Σ0))
+// when start and goal coincide.
+GaussianMixture detourMixture(const Eigen::VectorXd& line, const Eigen::MatrixXd& covariance,
+                              const BoundaryConditions& boundary, double sigma,
+                              SampleEvaluator& evaluator) {
+  const Vector3d d = boundary.goalPosition - boundary.start.x;
+  if (d.norm() < 1e-9) {
+    return {};
+  }
+  const Vector3d a = d.normalized();
+  Eigen::Index k = 0;
+  a.cwiseAbs().minCoeff(&k);
+  const Vector3d e1 = (Vector3d::Unit(k) - a[k] * a).normalized();
+  const Vector3d e2 = a.cross(e1);
+  const int m = static_cast<int>(line.size() / 7);
+  std::vector<std::pair<Eigen::VectorXd, Evaluation>> bends;
+  Eigen::VectorXd z = line;
+  for (const double h : {0.5 * sigma, sigma, 1.5 * sigma}) {
+    for (int dir = 0; dir < kDetourDirections; ++dir) {
+      const double phi = 2.0 * std::numbers::pi * dir / kDetourDirections;
+      const Vector3d u = std::cos(phi) * e1 + std::sin(phi) * e2;
+      for (int i = 0; i < m; ++i) {
+        const double f = static_cast<double>(i + 1) / static_cast<double>(m + 1);
+        z.segment<3>(7 * i) = line.segment<3>(7 * i) + h * std::sin(std::numbers::pi * f) * u;
+      }
+      bends.emplace_back(z, evaluator.evaluate(z));
+    }
+  }
+  std::stable_sort(bends.begin(), bends.end(),
+                   [](const auto& x, const auto& y) { return better(x.second, y.second); });
+  const int count = std::min(kDetourComponents, static_cast<int>(bends.size()));
+  std::vector<double> weights{0.5};
+  std::vector<Eigen::VectorXd> means{line};
+  std::vector<Eigen::MatrixXd> covariances{covariance};
+  for (int c = 0; c < count; ++c) {
+    weights.push_back(0.5 / count);
+    means.push_back(bends[static_cast<std::size_t>(c)].first);
+    covariances.push_back(covariance * kDetourScale);
+  }
+  return GaussianMixture(std::move(weights), std::move(means), std::move(covariances));
+}
+
 Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer& observer,
           std::stop_token stop) {
   problem.validate();
@@ -834,6 +888,15 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       }
     }
   };
+  const AccelerationBounds accel =
+      accelerationBounds(problem.vehicle, problem.layout,
+                         std::min(problem.constraints.maxRate, problem.layout.maxRate()));
+  // Detour components of p_0 (docs/engine.md, Planning), unless RRT* seeding makes its own.
+  if (problem.seeding.method != SeedingMethod::RrtStar || !problem.collision) {
+    WaypointEvaluator probe(problem, *gen, *phases, accel);
+    ce.initialMixture =
+        detourMixture(ce.initialMean, ce.initialCovariance, thrustBoundary, sigma, probe);
+  }
   Plan out;
   // Seeding: RRT* paths through the obstacles as further components of p_0, beside the
   // broad Gaussian (docs/engine.md, Planning).
@@ -875,9 +938,6 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     out.seedingSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - seedingStarted).count();
   }
-  const AccelerationBounds accel =
-      accelerationBounds(problem.vehicle, problem.layout,
-                         std::min(problem.constraints.maxRate, problem.layout.maxRate()));
   const PlanningProblem* pp = &problem;
   const AttitudePhases* ph = phases.get();
   auto evaluatorsFor = [pp, ph, accel](const TrajectoryGenerator* g) {

@@ -50,7 +50,7 @@ struct HorizonRange {
 
 /// How the optimizer's first distribution p_0 is made (docs/engine.md, Planning).
 enum class SeedingMethod {
-  None,     ///< the broad Gaussian around the straight line alone (Algorithm 1, step 2)
+  None,     ///< the broad Gaussian around the straight line and its best bends (detours)
   RrtStar,  ///< plus one narrow component per collision-free RRT* path (geometric_seed.hpp)
 };
 const char* toString(SeedingMethod method);
@@ -82,8 +82,8 @@ struct PlanningProblem {
   CrossEntropySettings optimizer;
   /// RrtStar: p_0 is a mixture of the broad Gaussian (weight 1/2) and, per RRT* path
   /// found, a component at the waypoints that follow the path, with the broad covariance
-  /// scaled by 1/100 (weights 1/2 shared). Without obstacles, or when no path is found
-  /// within the budget, p_0 is the broad Gaussian alone. Spline planners only (not planar,
+  /// scaled by 1/100 (weights 1/2 shared); no bends. Without obstacles as None; no path
+  /// within the budget: the broad Gaussian alone. Spline planners only (not planar,
   /// not burn–coast: validate() names "planner.seeding").
   SeedingSettings seeding;
   /// Standard deviation of the initial waypoint distribution, m (Algorithm 1 step 2); 0:
