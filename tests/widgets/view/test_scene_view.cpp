@@ -621,14 +621,29 @@ class TestSceneView : public QObject {
     const QImage before = view.renderImage(view.size());
     QCOMPARE(countAll(before, ScenePalette::linkVehicle), 0);
     // On a point of the path nothing hides, away from the start, the goal and the
-    // playback vehicle (at the end), turned 30° about z.
+    // playback vehicle (at the end), turned 30° about z; the point is on the start's
+    // plane, so also away from where the drawn path crosses it in the image and from
+    // the ghost drawn below (a quarter along the path).
     const auto& path = q.plan.trajectory.points;
     Eigen::Vector3d mid = s.start.x;
     const double far = 0.2 * (s.goal.position - s.start.x).norm();
+    auto clearOfPath = [&](const Eigen::Vector3d& p) {
+      const QPointF c = view.project(p);
+      if (QLineF(c, view.project(path[path.size() / 4].state.x)).length() < 60.0) {
+        return false;
+      }
+      for (const auto& point : path) {
+        if (QLineF(c, view.project(point.state.x)).length() < 8.0) {
+          return false;
+        }
+      }
+      return true;
+    };
     for (std::size_t i = path.size() / 8; i < path.size(); ++i) {
       const Eigen::Vector3d p(path[i].state.x.x(), path[i].state.x.y(), s.start.x.z());
       if (view.objectAt(view.project(p)).kind == ObjectRef::None && (p - s.start.x).norm() > far &&
-          (p - s.goal.position).norm() > far && (p - path.back().state.x).norm() > far) {
+          (p - s.goal.position).norm() > far && (p - path.back().state.x).norm() > far &&
+          clearOfPath(p)) {
         mid = p;
         break;
       }
