@@ -78,6 +78,8 @@ std::shared_ptr<const MeshImport> MeshRepository::get(const std::string& path, d
   };
   std::shared_ptr<const MeshImport> file;
   MeshImporter importer;
+  std::shared_future<std::shared_ptr<const MeshImport>> other;  // another thread's import
+  std::promise<std::shared_ptr<const MeshImport>> mine;         // this thread's import
   {
     std::lock_guard lock(mutex_);
     if (auto hit = find(scaledKey)) {
@@ -85,14 +87,35 @@ std::shared_ptr<const MeshImport> MeshRepository::get(const std::string& path, d
     }
     file = find(key);
     if (!file) {
-      ++imports_;
-      importer = importer_;
+      const auto running = std::find_if(loading_.begin(), loading_.end(),
+                                        [&key](const auto& l) { return l.first == key; });
+      if (running != loading_.end()) {
+        other = running->second;
+      } else {
+        ++imports_;
+        importer = importer_;
+        loading_.emplace_back(key, mine.get_future().share());
+      }
     }
   }
-  if (!file) {
-    file =
-        std::make_shared<const MeshImport>(importer ? importer(path, 1.0) : importMesh(path, 1.0));
+  if (!file && other.valid()) {
+    file = other.get();  // throws that import's MeshError
+  } else if (!file) {
+    const auto done = [this, &key] {
+      loading_.remove_if([&key](const auto& l) { return l.first == key; });
+    };
+    try {
+      file = std::make_shared<const MeshImport>(importer ? importer(path, 1.0)
+                                                         : importMesh(path, 1.0));
+    } catch (...) {
+      mine.set_exception(std::current_exception());
+      std::lock_guard lock(mutex_);
+      done();
+      throw;
+    }
+    mine.set_value(file);
     std::lock_guard lock(mutex_);
+    done();
     keep(key, file);
   }
   if (scale == 1.0) {
@@ -121,8 +144,9 @@ void MeshRepository::clear() {
 }
 
 MeshRepository& MeshRepository::global() {
-  static MeshRepository repository;
-  return repository;
+  // Never destroyed: a detached loader thread may still be importing at exit.
+  static MeshRepository* const repository = new MeshRepository;
+  return *repository;
 }
 
 // ---- the worker's bytes -------------------------------------------------------------

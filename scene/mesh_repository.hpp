@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <future>
 #include <list>
 #include <memory>
 #include <mutex>
@@ -32,8 +33,11 @@ using MeshImporter = std::function<MeshImport(const std::string& path, double sc
 /// most recently used files and scales. Failures are not kept.
 ///
 /// Thread-safety: every member may be called from any thread. get() does not hold the
-/// lock while importing; two threads asking for the same new file at once may both import
-/// it (one result is kept).
+/// lock while importing: callers asking for a file that another thread is importing
+/// wait for that import (on their own thread) and share its result or its MeshError, so
+/// the view, the pose check and the gravity field asking for a new file at once read it
+/// once. The desktop application calls get() only from worker threads
+/// (widgets/view/mesh_loader.hpp).
 class MeshRepository {
  public:
   /// `importer` empty: importMesh() in this process.
@@ -51,7 +55,8 @@ class MeshRepository {
   void clear();
 
   /// The process's repository, which every room uses. In-process import until a program
-  /// (the desktop application) installs another importer.
+  /// (the desktop application) installs another importer. It is never destroyed, so a
+  /// worker thread still importing when the program exits does not outlive it.
   static MeshRepository& global();
 
  private:
@@ -66,6 +71,8 @@ class MeshRepository {
   MeshImporter importer_;
   std::size_t capacity_;
   std::list<std::pair<Key, std::shared_ptr<const MeshImport>>> entries_;  // most recent first
+  /// Files being imported (scale 1), which later callers wait for.
+  std::list<std::pair<Key, std::shared_future<std::shared_ptr<const MeshImport>>>> loading_;
   int imports_ = 0;
 };
 

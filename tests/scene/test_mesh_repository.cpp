@@ -2,12 +2,16 @@
 // that keeps a crashing or hanging importer out of the application.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <future>
+#include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "scene/mesh.hpp"
 #include "scene/mesh_repository.hpp"
@@ -177,4 +181,64 @@ TEST(MeshChildProcess, TheRepositoryUsesTheInstalledImporter) {
   (void)repo.get(kData + "/fels.3ds", 1.0);
   EXPECT_EQ(calls, 1);
   EXPECT_EQ(m->mesh.triangles.size(), importMesh(kData + "/fels.3ds").mesh.triangles.size());
+}
+
+// The view, the pose check and the gravity field ask for a newly opened file at once:
+// the file is read once, the later callers wait for that import and share its result
+// (or its error).
+TEST(MeshRepository, CallersOfAFileBeingImportedWaitForThatImport) {
+  std::promise<void> release;
+  std::shared_future<void> gate = release.get_future().share();
+  std::atomic<int> calls{0};
+  std::atomic<bool> fail{false};
+  MeshRepository repo([&](const std::string& path, double scale) {
+    ++calls;
+    gate.wait();
+    if (fail) {
+      throw MeshError(path, "refused by the test importer");
+    }
+    return importMesh(path, scale);
+  });
+  const std::string file = kData + "/fels.3ds";
+  std::vector<std::shared_ptr<const MeshImport>> got(4);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 4; ++i) {
+    threads.emplace_back([&, i] { got[i] = repo.get(file, i < 2 ? 1.0 : 0.5); });
+  }
+  // Give the four time to be importing or waiting before the import is released (the
+  // assertions hold either way: a later caller finds the kept mesh).
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  release.set_value();
+  for (std::thread& t : threads) {
+    t.join();
+  }
+  EXPECT_EQ(calls.load(), 1);
+  EXPECT_EQ(repo.importCount(), 1);
+  EXPECT_EQ(got[0], got[1]);  // the same shared mesh
+  ASSERT_TRUE(got[2] && got[3]);
+  expectSame(*got[2], importMesh(file, 0.5));
+
+  // A failure reaches every waiter and is not kept: the next call imports again.
+  std::promise<void> release2;
+  gate = release2.get_future().share();
+  fail = true;
+  const std::string other = kData + "/eight.off";
+  std::vector<std::string> messages(3);
+  threads.clear();
+  for (int i = 0; i < 3; ++i) {
+    threads.emplace_back([&, i] { messages[i] = messageOf([&] { (void)repo.get(other, 1.0); }); });
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  release2.set_value();
+  for (std::thread& t : threads) {
+    t.join();
+  }
+  // (A thread that reached get() only after the failure imports again, and fails too.)
+  for (const std::string& m : messages) {
+    EXPECT_NE(m.find("refused by the test importer"), std::string::npos) << m;
+  }
+  fail = false;
+  const int before = calls.load();
+  EXPECT_TRUE(repo.get(other, 1.0));
+  EXPECT_EQ(calls.load(), before + 1);
 }
