@@ -10,21 +10,19 @@
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QLineEdit>
-#include <QPromise>
+#include <QProgressBar>
 #include <QPushButton>
 #include <QSignalBlocker>
-#include <QThreadPool>
 #include <QVBoxLayout>
 #include <exception>
 #include <iterator>
 #include <memory>
 #include <numbers>
 
-#include "planner/errors.hpp"
 #include "scene/mesh.hpp"
-#include "scene/mesh_repository.hpp"
 #include "widgets/editor/mission_document.hpp"
 #include "widgets/editor/pose_fields.hpp"
+#include "widgets/view/mesh_loader.hpp"
 
 namespace cubeplan::widgets {
 
@@ -78,25 +76,21 @@ const char* const kSuffixes[] = {"obj", "stl", "ply", "off", "gltf", "glb", "3ds
 
 }  // namespace
 
-MeshPreview previewMesh(const QString& path) {
+MeshPreview previewOf(const MeshLoad& load) {
   MeshPreview p;
-  p.path = path;
-  try {
-    const scene::MeshImport& m = *scene::MeshRepository::global().get(path.toStdString(), 1.0);
-    p.ok = true;
-    p.vertices = static_cast<int>(m.mesh.vertices.size());
-    p.triangles = static_cast<int>(m.mesh.triangles.size());
-    p.min = m.bounds.min();
-    p.max = m.bounds.max();
-    for (const std::string& w : m.warnings) {
-      p.warnings << QString::fromStdString(w);
-    }
-  } catch (const scene::MeshError& e) {
-    p.error = QString::fromStdString(e.what());
-  } catch (const planner::InvalidInput& e) {
-    p.error = path + ": " + QString::fromStdString(e.what());
-  } catch (const std::exception& e) {
-    p.error = path + ": " + QString::fromStdString(e.what());
+  p.path = QString::fromStdString(load.path);
+  if (!load.mesh) {
+    p.error = load.error;
+    return p;
+  }
+  const scene::MeshImport& m = *load.mesh;
+  p.ok = true;
+  p.vertices = static_cast<int>(m.mesh.vertices.size());
+  p.triangles = static_cast<int>(m.mesh.triangles.size());
+  p.min = m.bounds.min();
+  p.max = m.bounds.max();
+  for (const std::string& w : m.warnings) {
+    p.warnings << QString::fromStdString(w);
   }
   return p;
 }
@@ -179,6 +173,13 @@ MeshImportDialog::MeshImportDialog(QWidget* parent) : QDialog(parent) {
   previewLabel_->setObjectName("preview");
   previewLabel_->setWordWrap(true);
   column->addWidget(previewLabel_);
+  busy_ = new QProgressBar(this);
+  busy_->setObjectName("reading");
+  busy_->setRange(0, 0);  // busy: the importer does not report progress
+  busy_->setTextVisible(false);
+  busy_->setMaximumHeight(8);
+  busy_->hide();
+  column->addWidget(busy_);
   error_ = new QLabel(this);
   error_->setObjectName("error");
   error_->setWordWrap(true);
@@ -203,7 +204,8 @@ MeshImportDialog::MeshImportDialog(QWidget* parent) : QDialog(parent) {
     }
   });
   connect(file_, &QLineEdit::editingFinished, this, [this] {
-    if (!preview_ || preview_->path != file_->text()) {
+    const QString shown = reading() ? readingPath_ : preview_ ? preview_->path : QString();
+    if (!(reading() || preview_) || shown != file_->text()) {
       startPreview();
     }
   });
@@ -217,8 +219,8 @@ MeshImportDialog::MeshImportDialog(QWidget* parent) : QDialog(parent) {
   });
   scale_->setEnabled(false);
   connect(scale_, &QDoubleSpinBox::valueChanged, this, [this] { showPreview(); });
-  connect(&watcher_, &QFutureWatcher<MeshPreview>::finished, this,
-          &MeshImportDialog::previewArrived);
+  loader_ = new MeshLoader(this);
+  connect(loader_, &MeshLoader::loaded, this, &MeshImportDialog::previewArrived);
   resize(560, sizeHint().height());
 }
 
@@ -239,38 +241,36 @@ void MeshImportDialog::setPosition(const Eigen::Vector3d& position) {
   position_->setValue(position);
 }
 
+bool MeshImportDialog::reading() const {
+  return ticket_ != 0 && loader_->isPending(ticket_);
+}
+
 void MeshImportDialog::startPreview() {
   preview_.reset();
   buttons_->button(QDialogButtonBox::Ok)->setEnabled(false);
   error_->hide();
-  pending_ = file_->text();
-  if (pending_.isEmpty()) {
+  loader_->cancel(ticket_);  // a read of the file chosen before is no longer wanted
+  ticket_ = 0;
+  const QString path = file_->text();
+  if (path.isEmpty()) {
+    busy_->hide();
     previewLabel_->setText(tr("Choose a file."));
     return;
   }
-  previewLabel_->setText(tr("Reading %1…").arg(QFileInfo(pending_).fileName()));
-  // The import may take seconds for a large mesh: a worker thread reads it, the watcher
-  // brings the result back here (a result for a file no longer chosen is ignored).
-  auto promise = std::make_shared<QPromise<MeshPreview>>();
-  watcher_.setFuture(promise->future());
-  const QString path = pending_;
-  promise->start();
-  QThreadPool::globalInstance()->start([promise, path] {
-    promise->addResult(previewMesh(path));
-    promise->finish();
-  });
+  previewLabel_->setText(tr("Reading %1…").arg(QFileInfo(path).fileName()));
+  busy_->show();
+  // The import may take seconds for a large mesh (or hang until the importer's timeout):
+  // a loader thread reads it; the dialog stays responsive, and Cancel closes it at once.
+  readingPath_ = path;
+  ticket_ = loader_->load(path.toStdString(), 1.0);
 }
 
-void MeshImportDialog::previewArrived() {
-  const QFuture<MeshPreview> f = watcher_.future();
-  if (f.resultCount() == 0) {
+void MeshImportDialog::previewArrived(const MeshLoad& load) {
+  if (load.ticket != ticket_) {
     return;
   }
-  MeshPreview p = f.result();
-  if (p.path != pending_) {
-    return;
-  }
-  preview_ = std::move(p);
+  busy_->hide();
+  preview_ = previewOf(load);
   showPreview();
   emit previewReady();
 }

@@ -2,9 +2,9 @@
 
 #include <Eigen/Core>
 #include <QDialog>
-#include <QFutureWatcher>
 #include <QString>
 #include <QStringList>
+#include <cstdint>
 #include <optional>
 
 #include "scene/scenario.hpp"
@@ -14,6 +14,7 @@ class QDialogButtonBox;
 class QDoubleSpinBox;
 class QLabel;
 class QLineEdit;
+class QProgressBar;
 
 namespace cubeplan::widgets {
 
@@ -34,25 +35,29 @@ struct MeshPreview {
   QStringList warnings;
 };
 
-/// Reads `path` with scene::importMesh (may take a while for a large mesh: the dialog
-/// runs it on a worker thread).
-MeshPreview previewMesh(const QString& path);
+class MeshLoader;
+struct MeshLoad;
+
+/// The preview of a load of `load.path` at scale 1 (MeshLoader's result).
+MeshPreview previewOf(const MeshLoad& load);
 
 /// The rotation (obstacle axes → frame axes) that turns the file's axis `axis` (0..5:
 /// +x, −x, +y, −y, +z, −z) to the scene's +z (identity for +z).
 Eigen::Matrix3d upAxisRotation(int axis);
 
 /// Adds a mesh obstacle: the file, its units (m, mm, km or a scale in metres per unit),
-/// its position and orientation. The file is imported on a worker thread for a preview
+/// its position and orientation. The file is read by a MeshLoader thread for a preview
 /// (triangle and vertex count, extents in metres at the chosen scale, notes such as an
-/// open surface); a file the importer rejects shows scene::MeshError's message, and OK
-/// stays disabled, so nothing can be added from it.
+/// open surface); meanwhile the dialog says "Reading <file>…" with a busy bar and stays
+/// responsive: Cancel closes it at once (the read's result is dropped), another file
+/// replaces the read. A file the importer rejects shows scene::MeshError's message, and
+/// OK stays disabled, so nothing can be added from it.
 ///
 /// The up-axis choice ("upAxis": +Z, +Y, −Y, +X, −X, −Z) sets the orientation so that a
 /// model drawn Y-up stands upright in the scene's z-up frame.
 ///
 /// Object names: "file", "browse", "units", "upAxis", "scale", "position{X,Y,Z}", "orientation…",
-/// "preview", "error", "buttons".
+/// "preview", "reading" (the busy bar), "error", "buttons".
 class MeshImportDialog : public QDialog {
   Q_OBJECT
 
@@ -67,6 +72,8 @@ class MeshImportDialog : public QDialog {
   void setPosition(const Eigen::Vector3d& position);
   /// The preview of the current file, once it has arrived.
   const std::optional<MeshPreview>& preview() const { return preview_; }
+  /// True while the current file is being read.
+  bool reading() const;
   /// The obstacle to add; std::nullopt until a preview succeeded.
   std::optional<scene::ObstacleSpec> obstacle() const;
 
@@ -88,7 +95,7 @@ class MeshImportDialog : public QDialog {
 
  private:
   void startPreview();
-  void previewArrived();
+  void previewArrived(const MeshLoad& load);
   void showPreview();
   void fitHeight();
 
@@ -99,11 +106,13 @@ class MeshImportDialog : public QDialog {
   Vector3Edit* position_ = nullptr;
   OrientationEdit* orientation_ = nullptr;
   QLabel* previewLabel_ = nullptr;
+  QProgressBar* busy_ = nullptr;
   QLabel* error_ = nullptr;
   QDialogButtonBox* buttons_ = nullptr;
-  QFutureWatcher<MeshPreview> watcher_;
+  MeshLoader* loader_ = nullptr;
+  std::uint64_t ticket_ = 0;  // the load of the current file (0: none)
+  QString readingPath_;       // its path
   std::optional<MeshPreview> preview_;
-  QString pending_;  // file whose preview is running
 };
 
 }  // namespace cubeplan::widgets

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <QString>
 #include <cstdint>
 #include <list>
 #include <memory>
@@ -10,29 +11,22 @@
 
 namespace cubeplan::widgets {
 
-/// Imported obstacle meshes, ready to draw, keyed by (resolved path, scale, file size,
-/// modification time): setting a scenario again does not re-import a mesh file that has
-/// not changed. Keeps the most recently used `capacity` meshes.
+/// The view's obstacle meshes, ready to draw, keyed by (resolved path, scale, file size,
+/// modification time): setting a scenario again does not load a mesh file that has not
+/// changed. Keeps the most recently used `capacity` meshes, and the failures of file
+/// versions (so an edit does not read a broken file again; the file fixed on disk has
+/// another version and is read again). It does not read files: the view fills it from
+/// MeshLoader's results (widgets/view/mesh_loader.hpp).
 class MeshCache {
  public:
   explicit MeshCache(std::size_t capacity = 16) : capacity_(capacity) {}
 
   struct Entry {
-    std::shared_ptr<const MeshData> mesh;
-    std::vector<std::string> warnings;  ///< the importer's notes, e.g. an open mesh
+    std::shared_ptr<const MeshData> mesh;  ///< null: the load failed (see error)
+    std::vector<std::string> warnings;     ///< the importer's notes, e.g. an open mesh
+    QString error;                         ///< the failure's message naming the file
   };
-
-  /// The mesh of `path` at `scale`, from scene::MeshRepository::global() on first use.
-  /// Throws scene::MeshError (missing, unreadable or unusable file); failures are not
-  /// cached, so a file fixed on disk is read again on the next call.
-  const Entry& get(const std::string& path, double scale);
-
-  std::size_t size() const { return entries_.size(); }
-  /// How many times a file has been imported (cache misses that succeeded or failed).
-  int importCount() const { return imports_; }
-  void clear() { entries_.clear(); }
-
- private:
+  /// Which version of which file at which scale (the file's size and time now).
   struct Key {
     std::string path;
     double scale = 1.0;
@@ -40,6 +34,18 @@ class MeshCache {
     std::int64_t modified = 0;
     bool operator==(const Key&) const = default;
   };
+  static Key keyOf(const std::string& path, double scale);
+
+  /// The entry of `key` (made most recently used), or null when it has not been loaded.
+  const Entry* find(const Key& key);
+  void put(const Key& key, Entry entry);
+
+  std::size_t size() const { return entries_.size(); }
+  /// How many loads have been put (successes and failures), for the tests.
+  int importCount() const { return imports_; }
+  void clear() { entries_.clear(); }
+
+ private:
   std::size_t capacity_;
   std::list<std::pair<Key, Entry>> entries_;  // most recently used first
   int imports_ = 0;

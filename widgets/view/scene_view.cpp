@@ -114,6 +114,8 @@ SceneView::SceneView(QWidget* parent) : QOpenGLWidget(parent) {
   torus_ = makeTorus(0.03);
   gravityField_ = new GravityFieldBuilder(this);
   connect(gravityField_, &GravityFieldBuilder::finished, this, &SceneView::gravityFieldChanged);
+  meshLoader_ = new MeshLoader(this);
+  connect(meshLoader_, &MeshLoader::loaded, this, &SceneView::meshArrived);
 }
 
 SceneView::~SceneView() {
@@ -156,11 +158,41 @@ void SceneView::setScenario(const scene::Scenario& scenario) {
   }
   scenario_ = scenario;
   hasScenario_ = true;
+  const std::vector<std::pair<int, QString>> failed = rebuildShapes();
+  if (!objectExists(selection_)) {
+    selection_ = {};
+  }
+  if (newSource) {
+    fittedSource_ = scenario_.sourcePath;
+    autoFit_ = true;
+    // A mesh still loading is framed when it arrives (unless the user takes the camera).
+    reframeOnArrival_ = !loadingObstacles_.empty();
+  }
+  rebuildStaticGeometry();
+  if (newSource || framedPoints_.empty()) {
+    framedPoints_ = fitPoints_;  // an edit of the same scenario does not reframe
+  }
+  // The polyhedron's field (rebuilt only when its inputs change), for the "down" arrow.
+  gravityField_->request(scenario_);
+  gravityFieldChanged();
+  if (newSource) {
+    // Files that failed before (and have not changed since) are not read again, but a
+    // scenario opened with them is told.
+    for (const auto& [index, message] : failed) {
+      emit meshLoadFailed(index, message);
+    }
+  }
+}
+
+std::vector<std::pair<int, QString>> SceneView::rebuildShapes() {
+  std::vector<std::pair<int, QString>> failed;
   problems_.clear();
   problemSummaries_.clear();
   obstacles_.clear();
   obstacles_.reserve(scenario_.obstacles.size());
-  std::vector<std::pair<int, QString>> failures;
+  const int loadingBefore = static_cast<int>(loadingObstacles_.size());
+  loadingObstacles_.clear();
+  std::vector<std::pair<MeshCache::Key, std::uint64_t>> stillNeeded;
   for (std::size_t i = 0; i < scenario_.obstacles.size(); ++i) {
     const scene::ObstacleSpec& o = scenario_.obstacles[i];
     ObstacleShape shape;
@@ -178,16 +210,20 @@ void SceneView::setScenario(const scene::Scenario& scenario) {
         break;
       case scene::ObstacleSpec::Shape::Mesh: {
         const std::string& path = o.meshResolved.empty() ? o.mesh : o.meshResolved;
-        try {
-          const MeshCache::Entry& e = meshCache_.get(path, o.scale);
-          shape.mesh = e.mesh;
-          shape.localBounds = e.mesh->bounds;
-        } catch (const std::exception& e) {
-          const QString message =
-              QStringLiteral("obstacles[%1].mesh: %2").arg(i).arg(QString::fromStdString(e.what()));
-          problems_ << message + QStringLiteral(" (not drawn)");
+        // Only the file's size and time are looked up here; the file is read by the
+        // loader's thread, and the mesh is drawn when it arrives (meshArrived).
+        const MeshCache::Key key = MeshCache::keyOf(path, o.scale);
+        shape.localBounds = Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+        const MeshCache::Entry* e = meshCache_.find(key);
+        if (e != nullptr && e->mesh) {
+          shape.mesh = e->mesh;
+          shape.localBounds = e->mesh->bounds;
+        } else if (e != nullptr) {
+          failed.emplace_back(static_cast<int>(i),
+                              QStringLiteral("obstacles[%1].mesh: %2").arg(i).arg(e->error));
+          problems_ << failed.back().second + QStringLiteral(" (not drawn)");
           // On screen: the file name and the problem (the path is in problems()).
-          QString problem = QString::fromStdString(e.what());
+          QString problem = e->error;
           const QString prefix = QString::fromStdString(path) + QStringLiteral(": ");
           if (problem.startsWith(prefix)) {
             problem = problem.mid(prefix.size());
@@ -197,14 +233,30 @@ void SceneView::setScenario(const scene::Scenario& scenario) {
                                    .arg(QString::fromStdString(
                                        std::filesystem::path(path).filename().string()))
                                    .arg(problem);
-          failures.emplace_back(static_cast<int>(i), message);
-          shape.localBounds = Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+        } else {
+          loadingObstacles_.push_back(static_cast<int>(i));
+          const auto running = std::find_if(meshLoads_.begin(), meshLoads_.end(),
+                                            [&key](const auto& l) { return l.first == key; });
+          if (running != meshLoads_.end()) {
+            stillNeeded.push_back(*running);
+            meshLoads_.erase(running);
+          } else if (std::none_of(stillNeeded.begin(), stillNeeded.end(),
+                                  [&key](const auto& l) { return l.first == key; })) {
+            stillNeeded.emplace_back(key,
+                                     meshLoader_->load(path, o.scale, MeshLoader::Form::Drawable));
+          }
         }
         break;
       }
     }
     obstacles_.push_back(std::move(shape));
   }
+  // Loads no obstacle waits for any more (an edited scale, a removed obstacle): their
+  // results are dropped; the repository keeps the file for a later request.
+  for (const auto& [key, ticket] : meshLoads_) {
+    meshLoader_->cancel(ticket);
+  }
+  meshLoads_ = std::move(stillNeeded);
   layout_.reset();
   try {
     layout_.emplace(scenario_.vehicle.layout());
@@ -213,22 +265,61 @@ void SceneView::setScenario(const scene::Scenario& scenario) {
                      .arg(QString::fromStdString(e.what()));
     problemSummaries_ << problems_.back();
   }
-  if (!objectExists(selection_)) {
-    selection_ = {};
+  if (loadingBefore != static_cast<int>(loadingObstacles_.size())) {
+    emit meshesLoadingChanged(static_cast<int>(loadingObstacles_.size()));
   }
-  if (newSource) {
-    fittedSource_ = scenario_.sourcePath;
-    autoFit_ = true;
+  return failed;
+}
+
+QStringList SceneView::loadingFiles() const {
+  QStringList files;
+  for (const int i : loadingObstacles_) {
+    const scene::ObstacleSpec& o = scenario_.obstacles[static_cast<std::size_t>(i)];
+    const QString name = QString::fromStdString(
+        std::filesystem::path(o.meshResolved.empty() ? o.mesh : o.meshResolved)
+            .filename()
+            .string());
+    if (!files.contains(name)) {
+      files << name;
+    }
   }
+  return files;
+}
+
+void SceneView::meshArrived(const MeshLoad& load) {
+  const auto it = std::find_if(meshLoads_.begin(), meshLoads_.end(),
+                               [&load](const auto& l) { return l.second == load.ticket; });
+  if (it == meshLoads_.end()) {
+    return;
+  }
+  const MeshCache::Key key = it->first;
+  meshLoads_.erase(it);
+  MeshCache::Entry entry;
+  if (load.mesh && load.drawable) {
+    entry.mesh = load.drawable;
+    entry.warnings = load.mesh->warnings;
+  } else {
+    entry.error = load.error;
+  }
+  meshCache_.put(key, std::move(entry));
+  rebuildShapes();  // a handle drag going on goes on (it does not depend on the shapes)
   rebuildStaticGeometry();
-  if (newSource || framedPoints_.empty()) {
-    framedPoints_ = fitPoints_;  // an edit of the same scenario does not reframe
+  if (reframeOnArrival_ && autoFit_) {
+    framedPoints_ = fitPoints_;  // the scenario just opened, framed with its mesh
   }
-  // The polyhedron's field (rebuilt only when its inputs change), for the "down" arrow.
-  gravityField_->request(scenario_);
-  gravityFieldChanged();
-  for (const auto& [index, message] : failures) {
-    emit meshLoadFailed(index, message);
+  if (loadingObstacles_.empty()) {
+    reframeOnArrival_ = false;
+  }
+  update();
+  if (!load.mesh) {
+    for (std::size_t i = 0; i < scenario_.obstacles.size(); ++i) {
+      const scene::ObstacleSpec& o = scenario_.obstacles[i];
+      if (o.shape == scene::ObstacleSpec::Shape::Mesh &&
+          MeshCache::keyOf(o.meshResolved.empty() ? o.mesh : o.meshResolved, o.scale) == key) {
+        emit meshLoadFailed(static_cast<int>(i),
+                            QStringLiteral("obstacles[%1].mesh: %2").arg(i).arg(load.error));
+      }
+    }
   }
 }
 
@@ -1711,6 +1802,10 @@ void SceneView::paintOverlay(QPainter& painter, QSize viewport) const {
   };
   addInfo(QString::fromStdString(scenario_.name.empty() ? std::string("scenario") : scenario_.name),
           ScenePalette::text);
+  if (const QStringList files = loadingFiles(); !files.isEmpty()) {
+    addInfo(QStringLiteral("Loading mesh %1… (drawn when it arrives)").arg(files.join(", ")),
+            ScenePalette::text);
+  }
   for (const QString& p : problemSummaries_ + sceneProblems_) {
     addInfo(p, ScenePalette::warning);
   }

@@ -10,8 +10,10 @@
 #include <QString>
 #include <QStringList>
 #include <QSurfaceFormat>
+#include <cstdint>
 #include <memory>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "planner/inversion.hpp"
@@ -22,6 +24,7 @@
 #include "widgets/view/geometry.hpp"
 #include "widgets/view/local_gravity.hpp"
 #include "widgets/view/mesh_cache.hpp"
+#include "widgets/view/mesh_loader.hpp"
 #include "widgets/view/object_ref.hpp"
 #include "widgets/view/palette.hpp"
 
@@ -73,14 +76,22 @@ class SceneView : public QOpenGLWidget {
   /// OpenGL 3.3 core profile, 24-bit depth, 4× multisampling: what the view asks for.
   static QSurfaceFormat defaultFormat();
 
-  /// Draws `scenario` (copied). Obstacle meshes are imported through a cache keyed by
-  /// path, scale and file time, so setting an edited scenario again is cheap. A mesh that
-  /// cannot be imported is not drawn: meshLoadFailed is emitted and problems() names it.
-  /// The selection is kept when it still exists.
+  /// Draws `scenario` (copied), at once: an obstacle mesh not yet in the view's cache
+  /// (keyed by path, scale and file version, so setting an edited scenario again is
+  /// cheap) is read by a MeshLoader thread and drawn when it arrives; meanwhile the rest
+  /// of the scene is drawn and the view says which files are loading
+  /// (meshesLoadingChanged(), loadingFiles()). A mesh that cannot be imported is not
+  /// drawn: meshLoadFailed is emitted when its load fails, and problems() names it
+  /// (until that file changes on disk, it is not read again). The selection is kept when
+  /// it still exists.
   void setScenario(const scene::Scenario& scenario);
   const scene::Scenario& scenario() const { return scenario_; }
   /// What could not be drawn, e.g. "obstacles[2].mesh: /x/y.stl: file not found".
   const QStringList& problems() const { return problems_; }
+  /// Mesh obstacles of the scenario whose file is being read.
+  int meshesLoading() const { return static_cast<int>(loadingObstacles_.size()); }
+  /// Their file names (each once), e.g. "fels.3ds".
+  QStringList loadingFiles() const;
 
   /// Shows a planned trajectory: its path (bold) and, at the playback time, the vehicle's
   /// pose and its thrusters' plumes from the commands (rows in `layout` actuator order).
@@ -225,8 +236,12 @@ class SceneView : public QOpenGLWidget {
   void objectMoved(cubeplan::widgets::ObjectRef ref, Eigen::Vector3d position);
   /// End of a ring drag: the object's new attitude (its axes → frame axes).
   void objectRotated(cubeplan::widgets::ObjectRef ref, Eigen::Matrix3d attitude);
-  /// An obstacle mesh could not be imported (`message` names the file and the problem).
+  /// An obstacle mesh could not be imported (`message` names the file and the problem):
+  /// emitted when its load fails, once per file version.
   void meshLoadFailed(int obstacle, QString message);
+  /// The number of mesh obstacles being read changed (0: every mesh has arrived or
+  /// failed).
+  void meshesLoadingChanged(int loading);
 
  protected:
   void initializeGL() override;
@@ -248,6 +263,10 @@ class SceneView : public QOpenGLWidget {
   };
 
   void releaseGl();
+  /// obstacles_, layout_, the problems and the mesh loads; returns the obstacles whose
+  /// file failed to load before (index, message).
+  std::vector<std::pair<int, QString>> rebuildShapes();
+  void meshArrived(const MeshLoad& load);
   void rebuildStaticGeometry();
   std::pair<ObjectRef, double> pickRay(const Ray& ray) const;
   double ringAngle(const OrbitCamera& camera, QSize viewport, QPointF position) const;
@@ -283,6 +302,10 @@ class SceneView : public QOpenGLWidget {
   QStringList problems_;
   QStringList problemSummaries_;  // the same, shorter, for the overlay
   MeshCache meshCache_;
+  MeshLoader* meshLoader_ = nullptr;
+  std::vector<std::pair<MeshCache::Key, std::uint64_t>> meshLoads_;  // running, by key
+  std::vector<int> loadingObstacles_;  // mesh obstacles waiting for their load
+  bool reframeOnArrival_ = false;
 
   planner::SampledTrajectory trajectory_;
   std::optional<planner::ThrusterLayout> planLayout_;

@@ -4,10 +4,12 @@
 #include <QCheckBox>
 #include <QComboBox>
 #include <QDialogButtonBox>
+#include <QDir>
 #include <QDoubleSpinBox>
 #include <QFile>
 #include <QGroupBox>
 #include <QLabel>
+#include <QProgressBar>
 #include <QPushButton>
 #include <QSignalSpy>
 #include <QTableWidget>
@@ -17,10 +19,12 @@
 #include <QTreeWidget>
 #include <QUndoStack>
 #include <cmath>
+#include <future>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
 #include "planner/thrusters.hpp"
+#include "scene/mesh_repository.hpp"
 #include "scene/problem.hpp"
 #include "scene/scenario.hpp"
 #include "widgets/editor/environment_panel.hpp"
@@ -30,6 +34,7 @@
 #include "widgets/editor/object_list.hpp"
 #include "widgets/editor/pose_fields.hpp"
 #include "widgets/editor/vehicle_panel.hpp"
+#include "widgets/view/mesh_loader.hpp"
 
 using namespace cubeplan;
 using widgets::MissionDocument;
@@ -67,6 +72,41 @@ T* child(QObject* parent, const char* name) {
   return w;
 }
 
+// A slow (or failing) importer for the process's mesh repository: every import waits
+// until release(), then imports in this process or, with `fail`, refuses the file. The
+// in-process importer comes back with the object's end. Installing an importer empties
+// the repository, so each file is imported anew.
+class HeldImporter {
+ public:
+  explicit HeldImporter(bool fail = false) {
+    scene::MeshRepository::global().setImporter(
+        [gate = gate_, fail](const std::string& path, double scale) {
+          gate.wait();
+          if (fail) {
+            throw scene::MeshError(path, "the test importer refuses it");
+          }
+          return scene::importMesh(path, scale);
+        });
+  }
+  ~HeldImporter() {
+    release();
+    scene::MeshRepository::global().setImporter({});
+  }
+  HeldImporter(const HeldImporter&) = delete;
+  HeldImporter& operator=(const HeldImporter&) = delete;
+  void release() {
+    if (!released_) {
+      released_ = true;
+      promise_.set_value();
+    }
+  }
+
+ private:
+  std::promise<void> promise_;
+  std::shared_future<void> gate_ = promise_.get_future().share();
+  bool released_ = false;
+};
+
 }  // namespace
 
 class TestEditor : public QObject {
@@ -88,6 +128,9 @@ class TestEditor : public QObject {
   void truncatedMeshThroughImportInto();
   void goodMeshPreviewAndUnits();
   void meshUpAxisTurnsTheModelUpright();
+  void importDialogStaysResponsiveWhileReading();
+  void cancellingTheImportDialogMidReadIsSafe();
+  void aFailingReadShowsTheMessage();
   void vehiclePanelVacco();
   void vehiclePanelPresetByCombo();
   void customLayoutFiles();
@@ -775,3 +818,105 @@ void TestEditor::plannerSettingsMerge() {
 
 QTEST_MAIN(TestEditor)
 #include "test_editor.moc"
+
+// While a slow importer reads the file, the dialog says so with a busy bar, its fields can
+// be edited, and the counts replace the message when the read is done.
+void TestEditor::importDialogStaysResponsiveWhileReading() {
+  HeldImporter importer;
+  widgets::MeshImportDialog dialog;
+  dialog.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&dialog));
+  QSignalSpy ready(&dialog, &widgets::MeshImportDialog::previewReady);
+  dialog.setFile(kData + "/fels.3ds");  // returns while the importer is held
+  QVERIFY(dialog.reading());
+  auto* preview = child<QLabel>(&dialog, "preview");
+  QCOMPARE(preview->text(), QString("Reading fels.3ds…"));
+  QVERIFY(child<QProgressBar>(&dialog, "reading")->isVisible());
+  auto* buttons = child<QDialogButtonBox>(&dialog, "buttons");
+  QVERIFY(!buttons->button(QDialogButtonBox::Ok)->isEnabled());
+  QVERIFY(buttons->button(QDialogButtonBox::Cancel)->isEnabled());
+  QPixmap shot = dialog.grab();
+  shot.save(QDir::temp().filePath("cubeplan-import-dialog-reading.png"));
+
+  // Events are processed and the fields take input meanwhile.
+  bool ran = false;
+  QTimer::singleShot(0, &dialog, [&ran] { ran = true; });
+  QTRY_VERIFY(ran);
+  auto* units = child<QComboBox>(&dialog, "units");
+  units->setCurrentIndex(units->findText("mm"));
+  QCOMPARE(dialog.scale(), 1e-3);
+  QVERIFY(dialog.reading());
+  QCOMPARE(ready.count(), 0);
+
+  importer.release();
+  QVERIFY(ready.wait(60000));
+  QVERIFY(!dialog.reading());
+  QVERIFY(dialog.preview()->ok);
+  QVERIFY(!child<QProgressBar>(&dialog, "reading")->isVisible());
+  QVERIFY2(preview->text().contains(QString::number(dialog.preview()->triangles) + " triangles"),
+           qPrintable(preview->text()));
+  QVERIFY(buttons->button(QDialogButtonBox::Ok)->isEnabled());
+  dialog.grab().save(QDir::temp().filePath("cubeplan-import-dialog-read.png"));
+}
+
+// Cancel while the importer is held: importInto returns at once (the read is not waited
+// for), nothing is added, and the read's result, arriving after the dialog is gone, is
+// dropped.
+void TestEditor::cancellingTheImportDialogMidReadIsSafe() {
+  const int before = widgets::MeshLoader::threadsRunning();
+  HeldImporter importer;
+  MissionDocument doc;
+  doc.openBuiltin("reconfiguration-acsz");
+  bool sawReading = false;
+  QTimer poll;
+  poll.setInterval(20);
+  connect(&poll, &QTimer::timeout, this, [&] {
+    auto* d = qobject_cast<widgets::MeshImportDialog*>(QApplication::activeModalWidget());
+    if (d == nullptr || !d->reading()) {
+      return;
+    }
+    sawReading = child<QLabel>(d, "preview")->text().startsWith("Reading fels.3ds");
+    QTest::mouseClick(child<QDialogButtonBox>(d, "buttons")->button(QDialogButtonBox::Cancel),
+                      Qt::LeftButton);
+  });
+  poll.start();
+  const int index = widgets::MeshImportDialog::importInto(&doc, nullptr, kData + "/fels.3ds");
+  poll.stop();
+  QCOMPARE(index, -1);
+  QVERIFY(sawReading);
+  QCOMPARE(widgets::MeshLoader::threadsRunning(), before + 1);  // still held: not waited for
+  QCOMPARE(doc.scenario().obstacles.size(), std::size_t(5));
+  importer.release();
+  QVERIFY(QTest::qWaitFor([&] { return widgets::MeshLoader::threadsRunning() == before; }, 60000));
+  QCoreApplication::processEvents();
+
+  // Choosing another file while one is read: only the last one's preview arrives.
+  HeldImporter again;
+  widgets::MeshImportDialog dialog;
+  QSignalSpy ready(&dialog, &widgets::MeshImportDialog::previewReady);
+  dialog.setFile(kData + "/fels.3ds");
+  dialog.setFile(kData + "/eight.off");
+  again.release();
+  QVERIFY(ready.wait(60000));
+  QVERIFY(QTest::qWaitFor([&] { return widgets::MeshLoader::threadsRunning() == before; }, 60000));
+  QCoreApplication::processEvents();
+  QCOMPARE(ready.count(), 1);
+  QVERIFY(dialog.preview()->path.endsWith("eight.off"));
+}
+
+void TestEditor::aFailingReadShowsTheMessage() {
+  HeldImporter importer(true);
+  widgets::MeshImportDialog dialog;
+  QSignalSpy ready(&dialog, &widgets::MeshImportDialog::previewReady);
+  dialog.setFile(kData + "/fels.3ds");
+  QVERIFY(dialog.reading());
+  importer.release();
+  QVERIFY(ready.wait(60000));
+  QVERIFY(!dialog.preview()->ok);
+  auto* error = child<QLabel>(&dialog, "error");
+  QVERIFY(!error->isHidden());
+  QVERIFY2(error->text().contains("fels.3ds: the test importer refuses it"),
+           qPrintable(error->text()));
+  QVERIFY(!child<QDialogButtonBox>(&dialog, "buttons")->button(QDialogButtonBox::Ok)->isEnabled());
+  QVERIFY(!dialog.obstacle().has_value());
+}

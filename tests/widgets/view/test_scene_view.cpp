@@ -10,13 +10,16 @@
 #include <QSignalSpy>
 #include <QtTest>
 #include <cmath>
+#include <future>
 #include <numbers>
 #include <random>
 
 #include "planner/planning.hpp"
+#include "scene/mesh_repository.hpp"
 #include "scene/problem.hpp"
 #include "scene/scenario.hpp"
 #include "widgets/view/local_gravity.hpp"
+#include "widgets/view/mesh_loader.hpp"
 #include "widgets/view/scene_view.hpp"
 
 using cubeplan::widgets::ObjectRef;
@@ -132,6 +135,55 @@ std::vector<Eigen::Vector3d> objectPoints(const scene::Scenario& s,
   return pts;
 }
 
+// Meshes are read by a loader thread and drawn when they arrive: the tests that look at
+// them wait for the view to have them (at most a minute on a loaded machine).
+bool waitForMeshes(const SceneView& view) {
+  return QTest::qWaitFor([&view] { return view.meshesLoading() == 0; }, 60000);
+}
+
+// A slow importer for the process's mesh repository: every import waits until release()
+// (then imports in this process); the in-process importer comes back with the object's
+// end. Installing an importer empties the repository, so each file is imported anew.
+class HeldImporter {
+ public:
+  HeldImporter() {
+    scene::MeshRepository::global().setImporter(
+        [gate = gate_](const std::string& path, double scale) {
+          gate.wait();
+          return scene::importMesh(path, scale);
+        });
+  }
+  ~HeldImporter() {
+    release();
+    scene::MeshRepository::global().setImporter({});
+  }
+  HeldImporter(const HeldImporter&) = delete;
+  HeldImporter& operator=(const HeldImporter&) = delete;
+  void release() {
+    if (!released_) {
+      released_ = true;
+      promise_.set_value();
+    }
+  }
+
+ private:
+  std::promise<void> promise_;
+  std::shared_future<void> gate_ = promise_.get_future().share();
+  bool released_ = false;
+};
+
+// The rock of the cache test: fels.3ds 35 cm across, beside the servicer.
+scene::ObstacleSpec rockObstacle() {
+  scene::ObstacleSpec rock;
+  rock.name = "rock";
+  rock.shape = scene::ObstacleSpec::Shape::Mesh;
+  rock.mesh = rock.meshResolved = CUBEPLAN_TEST_DATA "/fels.3ds";
+  const scene::MeshImport probe = scene::importMesh(rock.meshResolved, 1.0);
+  rock.scale = 0.35 / probe.bounds.sizes().maxCoeff();
+  rock.position = Eigen::Vector3d(0.5, -0.75, 0.2) - rock.scale * probe.bounds.center();
+  return rock;
+}
+
 void sendMouse(QWidget* w, QEvent::Type type, QPointF pos, Qt::MouseButton button,
                Qt::MouseButtons buttons, Qt::KeyboardModifiers modifiers = Qt::NoModifier) {
   QMouseEvent e(type, pos, w->mapToGlobal(pos), button, buttons, modifiers);
@@ -171,6 +223,7 @@ class TestSceneView : public QObject {
     view.resize(960, 640);
     const scene::Scenario s = reference();
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     const QuickPlan& q = quickPlan();
     view.setPlan(q.plan.trajectory, q.layout);
     view.setPlaybackTime(0.35 * view.planEndTime());
@@ -233,6 +286,7 @@ class TestSceneView : public QObject {
     SceneView view;
     view.resize(640, 420);
     view.setScenario(reference());
+    QVERIFY(waitForMeshes(view));
     const QImage before = view.renderImage(view.size());  // internal offscreen context
     view.show();
     QVERIFY(QTest::qWaitForWindowExposed(&view));
@@ -262,6 +316,7 @@ class TestSceneView : public QObject {
       SceneView view;
       view.resize(800, 560);
       view.setScenario(s);
+      QVERIFY(waitForMeshes(view));
       QVERIFY2(view.problems().isEmpty(), name.c_str());
       // A plan that holds the start pose with every thruster at 60 % of its maximum.
       const planner::ThrusterLayout layout = s.vehicle.layout();
@@ -308,6 +363,7 @@ class TestSceneView : public QObject {
     view.resize(900, 600);
     const scene::Scenario s = reference();
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     view.setStandardView(StandardView::Top);
     view.show();
     QVERIFY(QTest::qWaitForWindowExposed(&view));
@@ -343,6 +399,7 @@ class TestSceneView : public QObject {
     SceneView view;
     view.resize(900, 600);
     view.setScenario(reference());
+    QVERIFY(waitForMeshes(view));
     view.show();
     QVERIFY(QTest::qWaitForWindowExposed(&view));
     // What is under the cursor stays under it (here a point of the servicer, then empty
@@ -386,6 +443,7 @@ class TestSceneView : public QObject {
       SceneView view;
       view.resize(size);
       view.setScenario(s);
+      QVERIFY(waitForMeshes(view));
       view.setPlan(q.plan.trajectory, q.layout);
       for (const StandardView v :
            {StandardView::Iso, StandardView::Top, StandardView::Front, StandardView::Side}) {
@@ -421,6 +479,7 @@ class TestSceneView : public QObject {
     SceneView view;
     view.resize(800, 600);
     view.setScenario(reference());
+    QVERIFY(waitForMeshes(view));
     auto screen = [&](const Eigen::Vector3d& e) {
       const QPointF a = view.project(Eigen::Vector3d::Zero()), b = view.project(e);
       return QPointF(b.x() - a.x(), b.y() - a.y());
@@ -450,6 +509,7 @@ class TestSceneView : public QObject {
     view.resize(960, 640);
     const scene::Scenario s = reference();
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     const QImage plain = view.renderImage(view.size());
     QVERIFY(countAll(plain, SceneView::estimatedColour) < 30);
     const cubeplan::widgets::OrbitCamera before = view.camera();
@@ -475,6 +535,7 @@ class TestSceneView : public QObject {
     SceneView view;
     view.resize(960, 640);
     view.setScenario(reference());
+    QVERIFY(waitForMeshes(view));
     const QImage plain = view.renderImage(view.size());
     // (Allowing for a few anti-aliased edge pixels of other colours' mixtures.)
     QVERIFY(countAll(plain, ScenePalette::elite) < 30);
@@ -532,6 +593,7 @@ class TestSceneView : public QObject {
     SceneView view;
     view.resize(960, 640);
     view.setScenario(reference());
+    QVERIFY(waitForMeshes(view));
     view.show();
     QVERIFY(QTest::qWaitForWindowExposed(&view));
     QElapsedTimer timer;
@@ -568,6 +630,7 @@ class TestSceneView : public QObject {
     SceneView view;
     view.resize(640, 480);
     view.setScenario(reference());
+    QVERIFY(waitForMeshes(view));
     const QuickPlan& q = quickPlan();
     const auto& pts = q.plan.trajectory.points;
     QVERIFY(pts.size() > 10);
@@ -615,6 +678,7 @@ class TestSceneView : public QObject {
     view.resize(640, 480);
     const scene::Scenario s = reference();
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     const QuickPlan& q = quickPlan();
     view.setPlan(q.plan.trajectory, q.layout);
     QVERIFY(!view.linkVehicle() && !view.linkGhostPose());
@@ -662,6 +726,7 @@ class TestSceneView : public QObject {
     view.resize(900, 600);
     const scene::Scenario s = reference();
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     // (A few anti-aliased edge pixels of red arrows over the gold vehicle are orange too.)
     QVERIFY(countAll(view.renderImage(view.size()), ScenePalette::selectedObstacle) < 50);
     view.setSelection(ObjectRef::obstacle(0));
@@ -680,6 +745,7 @@ class TestSceneView : public QObject {
     view.resize(900, 600);
     const scene::Scenario s = reference();
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     view.show();
     QVERIFY(QTest::qWaitForWindowExposed(&view));
     view.setSelection(ObjectRef::obstacle(0));
@@ -731,6 +797,7 @@ class TestSceneView : public QObject {
     view.resize(900, 600);
     const scene::Scenario s = reference();
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     view.show();
     QVERIFY(QTest::qWaitForWindowExposed(&view));
     view.setSelection(ObjectRef::obstacle(0));
@@ -782,6 +849,7 @@ class TestSceneView : public QObject {
     SceneView view;
     view.resize(900, 600);
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     const QImage image = view.renderImage(view.size());
     savePng(image, "cubeplan-view-cones.png");
     // The field-of-view cone's axis c and the keep-out cone's sensor axis R e_c are drawn
@@ -794,6 +862,7 @@ class TestSceneView : public QObject {
     SceneView bare;
     bare.resize(900, 600);
     bare.setScenario(reference());
+    QVERIFY(waitForMeshes(bare));
     const QImage without = bare.renderImage(bare.size());
     const QPointF inside = view.project(x + 0.4 * view.vehiclePose().linear() * fov.sensor);
     const QRgb a = image.pixel(inside.toPoint()), b = without.pixel(inside.toPoint());
@@ -819,11 +888,19 @@ class TestSceneView : public QObject {
     view.resize(800, 560);
     QSignalSpy failed(&view, &SceneView::meshLoadFailed);
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
+    // The two loads fail in either order.
     QCOMPARE(failed.count(), 2);
-    QCOMPARE(failed.at(0).at(0).toInt(), 5);
-    QVERIFY(failed.at(0).at(1).toString().contains("cubeplan-does-not-exist.stl"));
-    QCOMPARE(failed.at(1).at(0).toInt(), 6);
-    QVERIFY(failed.at(1).at(1).toString().contains("Spider_binary_truncated.stl"));
+    const int first = failed.at(0).at(0).toInt() == 5 ? 0 : 1;
+    QCOMPARE(failed.at(first).at(0).toInt(), 5);
+    QVERIFY(failed.at(first).at(1).toString().contains("cubeplan-does-not-exist.stl"));
+    QCOMPARE(failed.at(1 - first).at(0).toInt(), 6);
+    QVERIFY(failed.at(1 - first).at(1).toString().contains("Spider_binary_truncated.stl"));
+    // An edit does not read the broken files again, nor report them again.
+    s.obstacles[0].position.x() += 0.01;
+    view.setScenario(s);
+    QCOMPARE(view.meshesLoading(), 0);
+    QCOMPARE(failed.count(), 2);
     QCOMPARE(view.problems().size(), 2);
     QVERIFY(view.problems().at(0).startsWith("obstacles[5].mesh: "));
     const QImage image = view.renderImage(view.size());
@@ -851,6 +928,7 @@ class TestSceneView : public QObject {
     QVERIFY(!view.localGravity().has_value());
     QVERIFY(view.localDownProblem().contains("computing the gravity of 'asteroid'"));
     QVERIFY(built.wait(60000));
+    QVERIFY(waitForMeshes(view));
     QVERIFY(!view.gravityField()->busy());
     QVERIFY2(view.gravityField()->problem().empty(), view.gravityField()->problem().c_str());
     QVERIFY(view.localDownProblem().isEmpty());
@@ -904,6 +982,7 @@ class TestSceneView : public QObject {
     moved.goal.position.z() += 0.1;
     const auto before = view.gravityField()->field();
     view.setScenario(moved);
+    QVERIFY(waitForMeshes(view));
     QVERIFY(!view.gravityField()->busy());
     QCOMPARE(view.gravityField()->field().get(), before.get());
 
@@ -918,14 +997,17 @@ class TestSceneView : public QObject {
     view.resize(640, 480);
     view.setLocalDownShown(true);
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     QVERIFY(!view.gravityField()->busy());
     QVERIFY(!view.localGravity().has_value());
     QVERIFY(view.localDownProblem().isEmpty());
     s.environment = planner::Environment::none();
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     QVERIFY(!view.localGravity().has_value());
     s.environment = planner::Environment::constantGravity(Eigen::Vector3d(1e-4, 0.0, -2e-4));
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     QVERIFY(view.localGravity().has_value());
     QCOMPARE(*view.localGravity(), Eigen::Vector3d(1e-4, 0.0, -2e-4));
 
@@ -935,6 +1017,7 @@ class TestSceneView : public QObject {
     s.environment.density = 2000.0;
     QSignalSpy built(view.gravityField(), &cubeplan::widgets::GravityFieldBuilder::finished);
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     QVERIFY(built.count() > 0 || built.wait(30000));
     QVERIFY(!view.localGravity().has_value());
     QCOMPARE(view.gravityField()->problemField(), std::string("environment.body"));
@@ -961,11 +1044,14 @@ class TestSceneView : public QObject {
     view.resize(900, 600);
     QSignalSpy failed(&view, &SceneView::meshLoadFailed);
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     QCOMPARE(failed.count(), 0);
     QCOMPARE(view.meshCache().importCount(), 1);
     s.obstacles[1].position += Eigen::Vector3d(0, 0, 0.05);  // an edit: no new import
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     view.setScenario(s);
+    QVERIFY(waitForMeshes(view));
     QCOMPARE(view.meshCache().importCount(), 1);
     QCOMPARE(view.meshCache().size(), std::size_t(1));
 
@@ -974,6 +1060,89 @@ class TestSceneView : public QObject {
     savePng(image, "cubeplan-view-mesh.png");
     QVERIFY(countNear(image, view.project(centre), 3, ScenePalette::obstacle) >= 25);
     QVERIFY(view.objectAt(view.project(centre)) == ObjectRef::obstacle(1));
+  }
+
+  // Opening a scenario whose mesh takes long to read: the view draws the rest of the
+  // scene at once and says what is loading, the GUI thread goes on processing events
+  // while the importer is held, and the mesh is drawn (and framed) when it arrives.
+  void theSceneIsDrawnAtOnceAndTheMeshWhenItArrives() {
+    HeldImporter importer;
+    scene::Scenario s = reference();
+    s.obstacles.resize(1);
+    s.obstacles[0].position = Eigen::Vector3d(0.5, 0.0, 0.0);
+    s.obstacles.push_back(rockObstacle());
+    const scene::MeshImport probe = scene::importMesh(s.obstacles[1].meshResolved, 1.0);
+    const Eigen::Vector3d rockCentre =
+        s.obstacles[1].position + s.obstacles[1].scale * probe.bounds.center();
+
+    SceneView view;
+    view.resize(900, 600);
+    QSignalSpy loading(&view, &SceneView::meshesLoadingChanged);
+    view.setScenario(s);  // returns while the importer is held
+    QCOMPARE(view.meshesLoading(), 1);
+    QCOMPARE(view.loadingFiles(), QStringList{"fels.3ds"});
+    QCOMPARE(loading.count(), 1);
+    QCOMPARE(loading.at(0).at(0).toInt(), 1);
+    // Events are processed meanwhile (a queued call runs, timers fire).
+    bool ran = false;
+    QTimer::singleShot(0, &view, [&ran] { ran = true; });
+    QTRY_VERIFY(ran);
+    QTest::qWait(50);
+    QCOMPARE(view.meshesLoading(), 1);  // still held
+
+    const QImage before = view.renderImage(view.size());
+    savePng(before, "cubeplan-view-mesh-loading.png");
+    QVERIFY(countNear(before, view.project(s.obstacles[0].position), 3, ScenePalette::obstacle) >=
+            25);
+    QVERIFY(view.objectAt(view.project(rockCentre)) != ObjectRef::obstacle(1));
+
+    importer.release();
+    QVERIFY(waitForMeshes(view));
+    QCOMPARE(loading.count(), 2);
+    QCOMPARE(loading.at(1).at(0).toInt(), 0);
+    QVERIFY(view.problems().isEmpty());
+    const QImage after = view.renderImage(view.size());
+    savePng(after, "cubeplan-view-mesh-arrived.png");
+    QVERIFY(countNear(after, view.project(rockCentre), 3, ScenePalette::obstacle) >= 25);
+    QVERIFY(view.objectAt(view.project(rockCentre)) == ObjectRef::obstacle(1));
+  }
+
+  // The window closing while a mesh is read: nothing waits for the read, and its result,
+  // arriving after the view is gone, is dropped.
+  void aViewDestroyedWhileAMeshLoadsIsSafe() {
+    const int before = cubeplan::widgets::MeshLoader::threadsRunning();
+    {
+      HeldImporter importer;
+      scene::Scenario s = reference();
+      s.obstacles.push_back(rockObstacle());
+      {
+        SceneView view;
+        view.setScenario(s);
+        QCOMPARE(view.meshesLoading(), 1);
+      }  // destroyed with the importer held
+      QCOMPARE(cubeplan::widgets::MeshLoader::threadsRunning(), before + 1);
+      importer.release();
+      QVERIFY(QTest::qWaitFor(
+          [&] { return cubeplan::widgets::MeshLoader::threadsRunning() == before; }, 60000));
+    }
+    QCoreApplication::processEvents();  // nothing is delivered to the view that is gone
+  }
+
+  // A load whose obstacle is edited away (another scale, another file) is not waited for:
+  // only the mesh the scenario now uses is drawn.
+  void anEditOvertakesALoad() {
+    HeldImporter importer;
+    scene::Scenario s = reference();
+    s.obstacles.push_back(rockObstacle());
+    SceneView view;
+    view.setScenario(s);
+    s.obstacles.back().scale *= 2.0;
+    view.setScenario(s);
+    QCOMPARE(view.meshesLoading(), 1);
+    importer.release();
+    QVERIFY(waitForMeshes(view));
+    QCOMPARE(view.meshCache().importCount(), 1);  // the first scale's result was dropped
+    QVERIFY(view.problems().isEmpty());
   }
 };
 
