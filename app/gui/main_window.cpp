@@ -537,9 +537,18 @@ void MainWindow::connectDocument() {
             }
             doc_->endEditRun();
           });
-  connect(view_, &widgets::SceneView::meshLoadFailed, this, [this](int, const QString& message) {
-    statusBar()->showMessage(tr("Mesh not drawn: %1").arg(message), 10000);
+  // Meshes are read off the GUI thread (widgets::MeshLoader): the window stays usable, the
+  // status bar says what is loading, and a file that cannot be read gets a dialog naming
+  // it; the scenario keeps the obstacle (it is not drawn, and Plan names it).
+  connect(view_, &widgets::SceneView::meshesLoadingChanged, this, [this](int loading) {
+    if (loading > 0) {
+      statusBar()->showMessage(tr("Loading mesh %1…").arg(view_->loadingFiles().join(", ")));
+    } else {
+      statusBar()->showMessage(tr("Meshes loaded"), 3000);
+    }
   });
+  connect(view_, &widgets::SceneView::meshLoadFailed, this,
+          [this](int, const QString& message) { showMeshError(message); });
   connect(plannerPanel_, &widgets::PlannerPanel::settingsEdited, this,
           [this](const widgets::PlannerSettings& s) {
             doc_->setPlannerSettings(s.planner, s.horizon);
@@ -773,6 +782,30 @@ void MainWindow::showError(const QString& title, const QString& text) {
   statusBar()->showMessage(title, 10000);
 }
 
+void MainWindow::showMeshError(const QString& message) {
+  if (!meshErrorBox_) {
+    meshErrors_.clear();
+  }
+  if (!meshErrors_.contains(message)) {
+    meshErrors_ << message;
+  }
+  const QString text =
+      tr("%1\n\nThe obstacle stays in the scenario but is not drawn, and the scenario cannot "
+         "be planned until the file is repaired or the obstacle removed (a repaired file is "
+         "read again at the next edit, or when the scenario is opened again).")
+          .arg(meshErrors_.join("\n"));
+  if (meshErrorBox_) {
+    meshErrorBox_->setText(text);
+  } else {
+    meshErrorBox_ = new QMessageBox(QMessageBox::Warning, tr("Could not load a mesh"), text,
+                                    QMessageBox::Ok, this);
+    meshErrorBox_->setObjectName("meshErrorMessage");
+    meshErrorBox_->setAttribute(Qt::WA_DeleteOnClose);
+    meshErrorBox_->open();
+  }
+  statusBar()->showMessage(tr("Mesh not drawn: %1").arg(message), 10000);
+}
+
 QStringList MainWindow::recentFiles() const {
   return QSettings().value(kRecentKey).toStringList();
 }
@@ -872,6 +905,9 @@ bool MainWindow::openFile(const QString& path) {
   if (!doc_->loadWarnings().isEmpty()) {
     message += tr(" (%n warning(s): %1)", nullptr, static_cast<int>(doc_->loadWarnings().size()))
                    .arg(doc_->loadWarnings().join("; "));
+  }
+  if (view_->meshesLoading() > 0) {
+    message += tr("; loading mesh %1…").arg(view_->loadingFiles().join(", "));
   }
   statusBar()->showMessage(message, 10000);
   return true;

@@ -2,6 +2,7 @@
 
 #include <QImage>
 #include <QMainWindow>
+#include <QPointer>
 #include <QSize>
 #include <QString>
 #include <QStringList>
@@ -19,6 +20,7 @@ class QAction;
 class QDockWidget;
 class QLabel;
 class QMenu;
+class QMessageBox;
 
 namespace cubeplan::widgets {
 class ConvergenceChart;
@@ -151,6 +153,9 @@ class MainWindow : public QMainWindow {
   /// imported there) and shows what it finds in the view and the status bar.
   void checkPoses();
   void showError(const QString& title, const QString& text);
+  /// One dialog for the meshes that failed to load (a failure arriving while it is open
+  /// is added to it).
+  void showMeshError(const QString& message);
   QString exportDirectory() const;
   /// Writes text(the plan's motion) to `path` atomically; a dialog naming `what` on failure.
   bool exportText(const QString& path, const QString& what,
@@ -207,7 +212,9 @@ class MainWindow : public QMainWindow {
   QList<QAction*> exampleActions_;
   QList<QDockWidget*> docks_;
   QString lastDirectory_;
-  bool discardRun_ = false;  // the running plan is of a scenario no longer open
+  bool discardRun_ = false;             // the running plan is of a scenario no longer open
+  QPointer<QMessageBox> meshErrorBox_;  // open while it shows meshErrors_
+  QStringList meshErrors_;
   std::optional<scene::Scenario> poseCheckPending_;  // edited while a check ran
   bool poseCheckRunning_ = false;
   QStringList poseProblems_;

@@ -27,12 +27,14 @@
 #include <QWindow>
 #include <QtCharts/QChart>
 #include <functional>
+#include <future>
 #include <nlohmann/json.hpp>
 
 #include "app/gui/autosave.hpp"
 #include "app/gui/main_window.hpp"
 #include "planner/export.hpp"
 #include "scene/atomic_file.hpp"
+#include "scene/mesh_repository.hpp"
 #include "widgets/editor/mesh_import_dialog.hpp"
 #include "widgets/editor/mission_document.hpp"
 #include "widgets/planning/convergence_chart.hpp"
@@ -91,6 +93,37 @@ void answerNextBox(const QString& button, QString* text = nullptr) {
 
 bool planWith(MainWindow& w, int samples, int iterations, std::uint64_t seed);
 
+// A slow importer for the process's mesh repository: every import waits until release()
+// (then imports in this process); the in-process importer comes back with the object's
+// end. Installing an importer empties the repository, so each file is imported anew.
+class HeldImporter {
+ public:
+  HeldImporter() {
+    scene::MeshRepository::global().setImporter(
+        [gate = gate_](const std::string& path, double scale) {
+          gate.wait();
+          return scene::importMesh(path, scale);
+        });
+  }
+  ~HeldImporter() {
+    release();
+    scene::MeshRepository::global().setImporter({});
+  }
+  HeldImporter(const HeldImporter&) = delete;
+  HeldImporter& operator=(const HeldImporter&) = delete;
+  void release() {
+    if (!released_) {
+      released_ = true;
+      promise_.set_value();
+    }
+  }
+
+ private:
+  std::promise<void> promise_;
+  std::shared_future<void> gate_ = promise_.get_future().share();
+  bool released_ = false;
+};
+
 void closeErrorBoxes(QWidget* w) {
   for (QMessageBox* box : w->findChildren<QMessageBox*>("errorMessage")) {
     box->close();
@@ -115,6 +148,7 @@ class TestMainWindow : public QObject {
   void docksAreReadableAtTheDefaultSize();
   void viewPickingAndDragsAreEdits();
   void failedOpenShowsAMessageAndKeepsTheScene();
+  void aSlowOrBrokenMeshDoesNotHoldTheWindow();
   void unsavedChangesPrompt();
   void planThroughTheGui();
   void screenshotWithAPlan();
@@ -524,6 +558,60 @@ void TestMainWindow::failedOpenShowsAMessageAndKeepsTheScene() {
   QCOMPARE(scene::toJson(w.document()->scenario()), before);
   QCOMPARE(w.sceneView()->scenario().obstacles.size(), std::size_t(5));
   closeErrorBoxes(&w);
+}
+
+// Opening a scenario whose meshes are slow to read returns at once: the window says what
+// is loading and takes edits meanwhile; a mesh that cannot be read then gets a dialog
+// naming the file, and the scenario (with that obstacle, and the edit) is kept.
+void TestMainWindow::aSlowOrBrokenMeshDoesNotHoldTheWindow() {
+  HeldImporter importer;
+  QTemporaryDir dir;
+  const QString file = dir.filePath("rocks.json");
+  QVERIFY(QFile::copy(kData + "/Spider_binary_truncated.stl", dir.filePath("broken-rock.stl")));
+  {
+    QFile f(file);
+    QVERIFY(f.open(QIODevice::WriteOnly));
+    f.write(QStringLiteral(R"({
+  "cubeplan_scenario": 1,
+  "name": "rocks",
+  "start": {"position": [0.0, 0.0, 0.0]},
+  "goal": {"position": [1.0, 0.0, 0.0]},
+  "obstacles": [
+    {"name": "rock", "shape": "mesh", "mesh": "%1", "scale": 0.1,
+     "position": [0.5, 1.0, 0.0]},
+    {"name": "broken", "shape": "mesh", "mesh": "broken-rock.stl", "position": [0.5, -1.0, 0.0]}
+  ]
+})")
+                .arg(kData + "/fels.3ds")
+                .toUtf8());
+  }
+  MainWindow w;
+  w.show();
+  QVERIFY(QTest::qWaitForWindowExposed(&w));
+  QVERIFY(w.openFile(file));  // returns while both reads are held
+  QCOMPARE(w.sceneView()->meshesLoading(), 2);
+  QVERIFY2(w.statusBar()->currentMessage().contains("loading mesh fels.3ds, broken-rock.stl"),
+           qPrintable(w.statusBar()->currentMessage()));
+  bool ran = false;
+  QTimer::singleShot(0, &w, [&ran] { ran = true; });
+  QTRY_VERIFY(ran);
+  QVERIFY(w.document()->addSphere() >= 0);  // an edit meanwhile
+  QCOMPARE(w.sceneView()->meshesLoading(), 2);
+  QVERIFY(w.findChild<QMessageBox*>("meshErrorMessage") == nullptr);
+
+  importer.release();
+  QTRY_VERIFY_WITH_TIMEOUT(w.sceneView()->meshesLoading() == 0, 60000);
+  QTRY_VERIFY_WITH_TIMEOUT(w.findChild<QMessageBox*>("meshErrorMessage") != nullptr, 10000);
+  auto* box = w.findChild<QMessageBox*>("meshErrorMessage");
+  QVERIFY2(box->text().contains("obstacles[1].mesh: ") && box->text().contains("broken-rock.stl"),
+           qPrintable(box->text()));
+  QCOMPARE(w.document()->scenario().obstacles.size(), std::size_t(3));
+  QCOMPARE(w.sceneView()->problems().size(), 1);
+  QVERIFY(w.sceneView()->problems().at(0).startsWith("obstacles[1].mesh: "));
+  // The rock arrived; the broken file's failure is kept (an edit does not read it again).
+  QCOMPARE(w.sceneView()->meshCache().size(), std::size_t(2));
+  QCOMPARE(w.sceneView()->meshCache().importCount(), 2);
+  box->close();
 }
 
 void TestMainWindow::unsavedChangesPrompt() {
