@@ -36,6 +36,8 @@
 #include <cmath>
 #include <exception>
 #include <functional>
+#include <mutex>
+#include <thread>
 
 #include "app/gui/autosave.hpp"
 #include "app/plan_command.hpp"
@@ -77,7 +79,17 @@ QString withSuffix(QString path, const QString& suffix) {
 
 }  // namespace
 
-MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
+/// The window a pose check posts its result to, null once the window is gone. The check
+/// posts under the lock, so the window cannot go between the test and the post; a result
+/// posted before is discarded with the window's pending events.
+struct MainWindow::PoseCheckChannel {
+  std::mutex mutex;
+  MainWindow* window = nullptr;
+};
+
+MainWindow::MainWindow(QWidget* parent)
+    : QMainWindow(parent), poseChannel_(std::make_shared<PoseCheckChannel>()) {
+  poseChannel_->window = this;
   setObjectName("CubePlan");
   setWindowIcon(QIcon(":/icons/cubeplan.svg"));
   setAcceptDrops(true);
@@ -105,7 +117,10 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   statusBar()->showMessage(tr("Ready"), 3000);
 }
 
-MainWindow::~MainWindow() = default;
+MainWindow::~MainWindow() {
+  std::lock_guard lock(poseChannel_->mutex);
+  poseChannel_->window = nullptr;
+}
 
 // ---- construction ---------------------------------------------------------------------------
 
@@ -603,10 +618,10 @@ void MainWindow::checkPoses() {
   }
   poseCheckRunning_ = true;
   poseCheckPending_.reset();
-  if (poseCheck_.joinable()) {
-    poseCheck_.join();  // it has posted its result: the thread is returning
-  }
-  poseCheck_ = std::jthread([this, s = doc_->scenario()] {
+  // The check builds the collision world, which reads the scenario's meshes (shared with
+  // the view's loads through the repository): a thread of its own that the window does
+  // not wait for when it closes; its result is dropped then (see PoseCheckChannel).
+  std::thread([channel = poseChannel_, s = doc_->scenario()] {
     QStringList found;
     try {
       const scene::ScenarioProblem sp = scene::makePlanningProblem(s);
@@ -616,23 +631,26 @@ void MainWindow::checkPoses() {
     } catch (const std::exception&) {
       // Other problems (a missing mesh, a bad field) are reported where they belong.
     }
-    QMetaObject::invokeMethod(
-        this,
-        [this, found] {
-          poseCheckRunning_ = false;
-          if (poseCheckPending_) {
-            checkPoses();
-            return;
-          }
-          const bool news = found != poseProblems_;
-          poseProblems_ = found;
-          view_->setSceneProblems(found);
-          if (news && !found.isEmpty()) {
-            statusBar()->showMessage(found.join("; "), 15000);
-          }
-        },
-        Qt::QueuedConnection);
-  });
+    std::lock_guard lock(channel->mutex);
+    if (MainWindow* w = channel->window) {
+      QMetaObject::invokeMethod(
+          w, [w, found] { w->posesChecked(found); }, Qt::QueuedConnection);
+    }
+  }).detach();
+}
+
+void MainWindow::posesChecked(const QStringList& found) {
+  poseCheckRunning_ = false;
+  if (poseCheckPending_) {
+    checkPoses();
+    return;
+  }
+  const bool news = found != poseProblems_;
+  poseProblems_ = found;
+  view_->setSceneProblems(found);
+  if (news && !found.isEmpty()) {
+    statusBar()->showMessage(found.join("; "), 15000);
+  }
 }
 
 void MainWindow::updatePlanStale() {

@@ -10,7 +10,6 @@
 #include <memory>
 #include <optional>
 #include <string>
-#include <thread>
 
 #include "scene/scenario.hpp"
 
@@ -218,7 +217,9 @@ class MainWindow : public QMainWindow {
   std::optional<scene::Scenario> poseCheckPending_;  // edited while a check ran
   bool poseCheckRunning_ = false;
   QStringList poseProblems_;
-  std::jthread poseCheck_;  // last member: joined before the window's parts go
+  struct PoseCheckChannel;
+  std::shared_ptr<PoseCheckChannel> poseChannel_;  // shared with the running check
+  void posesChecked(const QStringList& found);
 };
 
 }  // namespace cubeplan::app

@@ -43,6 +43,7 @@
 #include "widgets/planning/results_panel.hpp"
 #include "widgets/testbed/camera_view_dock.hpp"
 #include "widgets/testbed/testbed_dock.hpp"
+#include "widgets/view/mesh_loader.hpp"
 #include "widgets/view/scene_view.hpp"
 
 using namespace cubeplan;
@@ -612,6 +613,17 @@ void TestMainWindow::aSlowOrBrokenMeshDoesNotHoldTheWindow() {
   QCOMPARE(w.sceneView()->meshCache().size(), std::size_t(2));
   QCOMPARE(w.sceneView()->meshCache().importCount(), 2);
   box->close();
+
+  // Closing a window while its meshes are read (by the view and the start/goal check)
+  // does not wait for them: with the importer held, a window that waited would never close.
+  HeldImporter again;
+  {
+    MainWindow other;
+    QVERIFY(other.openFile(file));
+    QCOMPARE(other.sceneView()->meshesLoading(), 2);
+  }
+  again.release();
+  QVERIFY(QTest::qWaitFor([] { return widgets::MeshLoader::threadsRunning() == 0; }, 60000));
 }
 
 void TestMainWindow::unsavedChangesPrompt() {
