@@ -12,6 +12,7 @@
 #include <QFileInfo>
 #include <QInputDialog>
 #include <QKeySequence>
+#include <QLabel>
 #include <QLocale>
 #include <QMenu>
 #include <QMenuBar>
@@ -555,12 +556,13 @@ void MainWindow::connectDocument() {
   // Meshes are read off the GUI thread (widgets::MeshLoader): the window stays usable, the
   // status bar says what is loading, and a file that cannot be read gets a dialog naming
   // it; the scenario keeps the obstacle (it is not drawn, and Plan names it).
+  meshStatus_ = new QLabel(this);
+  meshStatus_->setObjectName("meshStatus");
+  meshStatus_->hide();
+  statusBar()->addPermanentWidget(meshStatus_);
   connect(view_, &widgets::SceneView::meshesLoadingChanged, this, [this](int loading) {
-    if (loading > 0) {
-      statusBar()->showMessage(tr("Loading mesh %1…").arg(view_->loadingFiles().join(", ")));
-    } else {
-      statusBar()->showMessage(tr("Meshes loaded"), 3000);
-    }
+    meshStatus_->setText(tr("Loading mesh %1…").arg(view_->loadingFiles().join(", ")));
+    meshStatus_->setVisible(loading > 0);
   });
   connect(view_, &widgets::SceneView::meshLoadFailed, this,
           [this](int, const QString& message) { showMeshError(message); });
@@ -923,9 +925,6 @@ bool MainWindow::openFile(const QString& path) {
   if (!doc_->loadWarnings().isEmpty()) {
     message += tr(" (%n warning(s): %1)", nullptr, static_cast<int>(doc_->loadWarnings().size()))
                    .arg(doc_->loadWarnings().join("; "));
-  }
-  if (view_->meshesLoading() > 0) {
-    message += tr("; loading mesh %1…").arg(view_->loadingFiles().join(", "));
   }
   statusBar()->showMessage(message, 10000);
   return true;

@@ -212,6 +212,7 @@ class MainWindow : public QMainWindow {
   QList<QDockWidget*> docks_;
   QString lastDirectory_;
   bool discardRun_ = false;             // the running plan is of a scenario no longer open
+  QLabel* meshStatus_ = nullptr;        // "Loading mesh …" in the status bar while meshes load
   QPointer<QMessageBox> meshErrorBox_;  // open while it shows meshErrors_
   QStringList meshErrors_;
   std::optional<scene::Scenario> poseCheckPending_;  // edited while a check ran

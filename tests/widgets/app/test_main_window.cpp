@@ -591,8 +591,9 @@ void TestMainWindow::aSlowOrBrokenMeshDoesNotHoldTheWindow() {
   QVERIFY(QTest::qWaitForWindowExposed(&w));
   QVERIFY(w.openFile(file));  // returns while both reads are held
   QCOMPARE(w.sceneView()->meshesLoading(), 2);
-  QVERIFY2(w.statusBar()->currentMessage().contains("loading mesh fels.3ds, broken-rock.stl"),
-           qPrintable(w.statusBar()->currentMessage()));
+  auto* status = w.findChild<QLabel*>("meshStatus");
+  QVERIFY(status->isVisible());
+  QCOMPARE(status->text(), QString("Loading mesh fels.3ds, broken-rock.stl…"));
   bool ran = false;
   QTimer::singleShot(0, &w, [&ran] { ran = true; });
   QTRY_VERIFY(ran);
@@ -602,6 +603,7 @@ void TestMainWindow::aSlowOrBrokenMeshDoesNotHoldTheWindow() {
 
   importer.release();
   QTRY_VERIFY_WITH_TIMEOUT(w.sceneView()->meshesLoading() == 0, 60000);
+  QVERIFY(!status->isVisible());
   QTRY_VERIFY_WITH_TIMEOUT(w.findChild<QMessageBox*>("meshErrorMessage") != nullptr, 10000);
   auto* box = w.findChild<QMessageBox*>("meshErrorMessage");
   QVERIFY2(box->text().contains("obstacles[1].mesh: ") && box->text().contains("broken-rock.stl"),
