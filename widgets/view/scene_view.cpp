@@ -190,7 +190,7 @@ std::vector<std::pair<int, QString>> SceneView::rebuildShapes() {
   problemSummaries_.clear();
   obstacles_.clear();
   obstacles_.reserve(scenario_.obstacles.size());
-  const int loadingBefore = static_cast<int>(loadingObstacles_.size());
+  const std::vector<int> loadingBefore = std::move(loadingObstacles_);
   loadingObstacles_.clear();
   std::vector<std::pair<MeshCache::Key, std::uint64_t>> stillNeeded;
   for (std::size_t i = 0; i < scenario_.obstacles.size(); ++i) {
@@ -265,7 +265,7 @@ std::vector<std::pair<int, QString>> SceneView::rebuildShapes() {
                      .arg(QString::fromStdString(e.what()));
     problemSummaries_ << problems_.back();
   }
-  if (loadingBefore != static_cast<int>(loadingObstacles_.size())) {
+  if (loadingBefore != loadingObstacles_) {
     emit meshesLoadingChanged(static_cast<int>(loadingObstacles_.size()));
   }
   return failed;

@@ -239,8 +239,8 @@ class SceneView : public QOpenGLWidget {
   /// An obstacle mesh could not be imported (`message` names the file and the problem):
   /// emitted when its load fails, once per file version.
   void meshLoadFailed(int obstacle, QString message);
-  /// The number of mesh obstacles being read changed (0: every mesh has arrived or
-  /// failed).
+  /// The mesh obstacles being read changed (`loading` of them now; 0: every mesh has
+  /// arrived or failed).
   void meshesLoadingChanged(int loading);
 
  protected:
