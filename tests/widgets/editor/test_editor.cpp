@@ -863,7 +863,9 @@ void TestEditor::importDialogStaysResponsiveWhileReading() {
 // for), nothing is added, and the read's result, arriving after the dialog is gone, is
 // dropped.
 void TestEditor::cancellingTheImportDialogMidReadIsSafe() {
-  const int before = widgets::MeshLoader::threadsRunning();
+  // The threads of earlier loads end just after posting their results: wait for them.
+  QVERIFY(QTest::qWaitFor([] { return widgets::MeshLoader::threadsRunning() == 0; }, 60000));
+  const int before = 0;
   HeldImporter importer;
   MissionDocument doc;
   doc.openBuiltin("reconfiguration-acsz");

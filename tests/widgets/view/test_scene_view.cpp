@@ -1110,7 +1110,10 @@ class TestSceneView : public QObject {
   // The window closing while a mesh is read: nothing waits for the read, and its result,
   // arriving after the view is gone, is dropped.
   void aViewDestroyedWhileAMeshLoadsIsSafe() {
-    const int before = cubeplan::widgets::MeshLoader::threadsRunning();
+    // The threads of earlier loads end just after posting their results: wait for them.
+    QVERIFY(QTest::qWaitFor([] { return cubeplan::widgets::MeshLoader::threadsRunning() == 0; },
+                            60000));
+    const int before = 0;
     {
       HeldImporter importer;
       scene::Scenario s = reference();
