@@ -78,8 +78,8 @@ std::shared_ptr<const MeshImport> MeshRepository::get(const std::string& path, d
   };
   std::shared_ptr<const MeshImport> file;
   MeshImporter importer;
-  std::shared_future<std::shared_ptr<const MeshImport>> other;  // another thread's import
-  std::promise<std::shared_ptr<const MeshImport>> mine;         // this thread's import
+  std::shared_future<Imported> other;  // another thread's import
+  std::promise<Imported> mine;         // this thread's import
   {
     std::lock_guard lock(mutex_);
     if (auto hit = find(scaledKey)) {
@@ -99,23 +99,35 @@ std::shared_ptr<const MeshImport> MeshRepository::get(const std::string& path, d
     }
   }
   if (!file && other.valid()) {
-    file = other.get();  // throws that import's MeshError
+    // Each waiter throws a MeshError of its own (the exception object is not shared
+    // between threads).
+    const Imported& r = other.get();
+    if (!r.mesh) {
+      throw MeshError(path, r.problem);
+    }
+    file = r.mesh;
   } else if (!file) {
-    const auto done = [this, &key] {
+    const auto fail = [this, &key, &mine](std::string problem) {
+      mine.set_value(Imported{nullptr, std::move(problem)});
+      std::lock_guard lock(mutex_);
       loading_.remove_if([&key](const auto& l) { return l.first == key; });
     };
     try {
       file = std::make_shared<const MeshImport>(importer ? importer(path, 1.0)
                                                          : importMesh(path, 1.0));
+    } catch (const Error& e) {
+      fail(e.problem());
+      throw;
+    } catch (const std::exception& e) {
+      fail(e.what());
+      throw;
     } catch (...) {
-      mine.set_exception(std::current_exception());
-      std::lock_guard lock(mutex_);
-      done();
+      fail("the mesh importer failed");
       throw;
     }
-    mine.set_value(file);
+    mine.set_value(Imported{file, {}});
     std::lock_guard lock(mutex_);
-    done();
+    loading_.remove_if([&key](const auto& l) { return l.first == key; });
     keep(key, file);
   }
   if (scale == 1.0) {

@@ -71,8 +71,13 @@ class MeshRepository {
   MeshImporter importer_;
   std::size_t capacity_;
   std::list<std::pair<Key, std::shared_ptr<const MeshImport>>> entries_;  // most recent first
+  /// What an import gave its waiters: the mesh, or MeshError's problem text.
+  struct Imported {
+    std::shared_ptr<const MeshImport> mesh;
+    std::string problem;
+  };
   /// Files being imported (scale 1), which later callers wait for.
-  std::list<std::pair<Key, std::shared_future<std::shared_ptr<const MeshImport>>>> loading_;
+  std::list<std::pair<Key, std::shared_future<Imported>>> loading_;
   int imports_ = 0;
 };
 
