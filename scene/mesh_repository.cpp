@@ -78,6 +78,8 @@ std::shared_ptr<const MeshImport> MeshRepository::get(const std::string& path, d
   };
   std::shared_ptr<const MeshImport> file;
   MeshImporter importer;
+  std::shared_future<Imported> other;  // another thread's import
+  std::promise<Imported> mine;         // this thread's import
   {
     std::lock_guard lock(mutex_);
     if (auto hit = find(scaledKey)) {
@@ -85,14 +87,47 @@ std::shared_ptr<const MeshImport> MeshRepository::get(const std::string& path, d
     }
     file = find(key);
     if (!file) {
-      ++imports_;
-      importer = importer_;
+      const auto running = std::find_if(loading_.begin(), loading_.end(),
+                                        [&key](const auto& l) { return l.first == key; });
+      if (running != loading_.end()) {
+        other = running->second;
+      } else {
+        ++imports_;
+        importer = importer_;
+        loading_.emplace_back(key, mine.get_future().share());
+      }
     }
   }
-  if (!file) {
-    file =
-        std::make_shared<const MeshImport>(importer ? importer(path, 1.0) : importMesh(path, 1.0));
+  if (!file && other.valid()) {
+    // Each waiter throws a MeshError of its own (the exception object is not shared
+    // between threads).
+    const Imported& r = other.get();
+    if (!r.mesh) {
+      throw MeshError(path, r.problem);
+    }
+    file = r.mesh;
+  } else if (!file) {
+    const auto fail = [this, &key, &mine](std::string problem) {
+      mine.set_value(Imported{nullptr, std::move(problem)});
+      std::lock_guard lock(mutex_);
+      loading_.remove_if([&key](const auto& l) { return l.first == key; });
+    };
+    try {
+      file = std::make_shared<const MeshImport>(importer ? importer(path, 1.0)
+                                                         : importMesh(path, 1.0));
+    } catch (const Error& e) {
+      fail(e.problem());
+      throw;
+    } catch (const std::exception& e) {
+      fail(e.what());
+      throw;
+    } catch (...) {
+      fail("the mesh importer failed");
+      throw;
+    }
+    mine.set_value(Imported{file, {}});
     std::lock_guard lock(mutex_);
+    loading_.remove_if([&key](const auto& l) { return l.first == key; });
     keep(key, file);
   }
   if (scale == 1.0) {
@@ -121,8 +156,9 @@ void MeshRepository::clear() {
 }
 
 MeshRepository& MeshRepository::global() {
-  static MeshRepository repository;
-  return repository;
+  // Never destroyed: a detached loader thread may still be importing at exit.
+  static MeshRepository* const repository = new MeshRepository;
+  return *repository;
 }
 
 // ---- the worker's bytes -------------------------------------------------------------

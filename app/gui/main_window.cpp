@@ -12,6 +12,7 @@
 #include <QFileInfo>
 #include <QInputDialog>
 #include <QKeySequence>
+#include <QLabel>
 #include <QLocale>
 #include <QMenu>
 #include <QMenuBar>
@@ -36,6 +37,8 @@
 #include <cmath>
 #include <exception>
 #include <functional>
+#include <mutex>
+#include <thread>
 
 #include "app/gui/autosave.hpp"
 #include "app/plan_command.hpp"
@@ -77,7 +80,17 @@ QString withSuffix(QString path, const QString& suffix) {
 
 }  // namespace
 
-MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
+/// The window a pose check posts its result to, null once the window is gone. The check
+/// posts under the lock, so the window cannot go between the test and the post; a result
+/// posted before is discarded with the window's pending events.
+struct MainWindow::PoseCheckChannel {
+  std::mutex mutex;
+  MainWindow* window = nullptr;
+};
+
+MainWindow::MainWindow(QWidget* parent)
+    : QMainWindow(parent), poseChannel_(std::make_shared<PoseCheckChannel>()) {
+  poseChannel_->window = this;
   setObjectName("CubePlan");
   setWindowIcon(QIcon(":/icons/cubeplan.svg"));
   setAcceptDrops(true);
@@ -105,7 +118,10 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent) {
   statusBar()->showMessage(tr("Ready"), 3000);
 }
 
-MainWindow::~MainWindow() = default;
+MainWindow::~MainWindow() {
+  std::lock_guard lock(poseChannel_->mutex);
+  poseChannel_->window = nullptr;
+}
 
 // ---- construction ---------------------------------------------------------------------------
 
@@ -537,9 +553,19 @@ void MainWindow::connectDocument() {
             }
             doc_->endEditRun();
           });
-  connect(view_, &widgets::SceneView::meshLoadFailed, this, [this](int, const QString& message) {
-    statusBar()->showMessage(tr("Mesh not drawn: %1").arg(message), 10000);
+  // Meshes are read off the GUI thread (widgets::MeshLoader): the window stays usable, the
+  // status bar says what is loading, and a file that cannot be read gets a dialog naming
+  // it; the scenario keeps the obstacle (it is not drawn, and Plan names it).
+  meshStatus_ = new QLabel(this);
+  meshStatus_->setObjectName("meshStatus");
+  meshStatus_->hide();
+  statusBar()->addPermanentWidget(meshStatus_);
+  connect(view_, &widgets::SceneView::meshesLoadingChanged, this, [this](int loading) {
+    meshStatus_->setText(tr("Loading mesh %1…").arg(view_->loadingFiles().join(", ")));
+    meshStatus_->setVisible(loading > 0);
   });
+  connect(view_, &widgets::SceneView::meshLoadFailed, this,
+          [this](int, const QString& message) { showMeshError(message); });
   connect(plannerPanel_, &widgets::PlannerPanel::settingsEdited, this,
           [this](const widgets::PlannerSettings& s) {
             doc_->setPlannerSettings(s.planner, s.horizon);
@@ -594,10 +620,10 @@ void MainWindow::checkPoses() {
   }
   poseCheckRunning_ = true;
   poseCheckPending_.reset();
-  if (poseCheck_.joinable()) {
-    poseCheck_.join();  // it has posted its result: the thread is returning
-  }
-  poseCheck_ = std::jthread([this, s = doc_->scenario()] {
+  // The check builds the collision world, which reads the scenario's meshes (shared with
+  // the view's loads through the repository): a thread of its own that the window does
+  // not wait for when it closes; its result is dropped then (see PoseCheckChannel).
+  std::thread([channel = poseChannel_, s = doc_->scenario()] {
     QStringList found;
     try {
       const scene::ScenarioProblem sp = scene::makePlanningProblem(s);
@@ -607,23 +633,26 @@ void MainWindow::checkPoses() {
     } catch (const std::exception&) {
       // Other problems (a missing mesh, a bad field) are reported where they belong.
     }
-    QMetaObject::invokeMethod(
-        this,
-        [this, found] {
-          poseCheckRunning_ = false;
-          if (poseCheckPending_) {
-            checkPoses();
-            return;
-          }
-          const bool news = found != poseProblems_;
-          poseProblems_ = found;
-          view_->setSceneProblems(found);
-          if (news && !found.isEmpty()) {
-            statusBar()->showMessage(found.join("; "), 15000);
-          }
-        },
-        Qt::QueuedConnection);
-  });
+    std::lock_guard lock(channel->mutex);
+    if (MainWindow* w = channel->window) {
+      QMetaObject::invokeMethod(
+          w, [w, found] { w->posesChecked(found); }, Qt::QueuedConnection);
+    }
+  }).detach();
+}
+
+void MainWindow::posesChecked(const QStringList& found) {
+  poseCheckRunning_ = false;
+  if (poseCheckPending_) {
+    checkPoses();
+    return;
+  }
+  const bool news = found != poseProblems_;
+  poseProblems_ = found;
+  view_->setSceneProblems(found);
+  if (news && !found.isEmpty()) {
+    statusBar()->showMessage(found.join("; "), 15000);
+  }
 }
 
 void MainWindow::updatePlanStale() {
@@ -771,6 +800,30 @@ void MainWindow::showError(const QString& title, const QString& text) {
   box->setAttribute(Qt::WA_DeleteOnClose);
   box->open();
   statusBar()->showMessage(title, 10000);
+}
+
+void MainWindow::showMeshError(const QString& message) {
+  if (!meshErrorBox_) {
+    meshErrors_.clear();
+  }
+  if (!meshErrors_.contains(message)) {
+    meshErrors_ << message;
+  }
+  const QString text =
+      tr("%1\n\nThe obstacle stays in the scenario but is not drawn, and the scenario cannot "
+         "be planned until the file is repaired or the obstacle removed (a repaired file is "
+         "read again at the next edit, or when the scenario is opened again).")
+          .arg(meshErrors_.join("\n"));
+  if (meshErrorBox_) {
+    meshErrorBox_->setText(text);
+  } else {
+    meshErrorBox_ = new QMessageBox(QMessageBox::Warning, tr("Could not load a mesh"), text,
+                                    QMessageBox::Ok, this);
+    meshErrorBox_->setObjectName("meshErrorMessage");
+    meshErrorBox_->setAttribute(Qt::WA_DeleteOnClose);
+    meshErrorBox_->open();
+  }
+  statusBar()->showMessage(tr("Mesh not drawn: %1").arg(message), 10000);
 }
 
 QStringList MainWindow::recentFiles() const {

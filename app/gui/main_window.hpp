@@ -2,6 +2,7 @@
 
 #include <QImage>
 #include <QMainWindow>
+#include <QPointer>
 #include <QSize>
 #include <QString>
 #include <QStringList>
@@ -9,7 +10,6 @@
 #include <memory>
 #include <optional>
 #include <string>
-#include <thread>
 
 #include "scene/scenario.hpp"
 
@@ -19,6 +19,7 @@ class QAction;
 class QDockWidget;
 class QLabel;
 class QMenu;
+class QMessageBox;
 
 namespace cubeplan::widgets {
 class ConvergenceChart;
@@ -151,6 +152,9 @@ class MainWindow : public QMainWindow {
   /// imported there) and shows what it finds in the view and the status bar.
   void checkPoses();
   void showError(const QString& title, const QString& text);
+  /// One dialog for the meshes that failed to load (a failure arriving while it is open
+  /// is added to it).
+  void showMeshError(const QString& message);
   QString exportDirectory() const;
   /// Writes text(the plan's motion) to `path` atomically; a dialog naming `what` on failure.
   bool exportText(const QString& path, const QString& what,
@@ -207,11 +211,16 @@ class MainWindow : public QMainWindow {
   QList<QAction*> exampleActions_;
   QList<QDockWidget*> docks_;
   QString lastDirectory_;
-  bool discardRun_ = false;  // the running plan is of a scenario no longer open
+  bool discardRun_ = false;             // the running plan is of a scenario no longer open
+  QLabel* meshStatus_ = nullptr;        // "Loading mesh …" in the status bar while meshes load
+  QPointer<QMessageBox> meshErrorBox_;  // open while it shows meshErrors_
+  QStringList meshErrors_;
   std::optional<scene::Scenario> poseCheckPending_;  // edited while a check ran
   bool poseCheckRunning_ = false;
   QStringList poseProblems_;
-  std::jthread poseCheck_;  // last member: joined before the window's parts go
+  struct PoseCheckChannel;
+  std::shared_ptr<PoseCheckChannel> poseChannel_;  // shared with the running check
+  void posesChecked(const QStringList& found);
 };
 
 }  // namespace cubeplan::app
