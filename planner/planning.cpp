@@ -595,12 +595,9 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       }
     }
   };
-  const AccelerationBounds accel =
-      accelerationBounds(problem.vehicle, problem.layout,
-                         std::min(problem.constraints.maxRate, problem.layout.maxRate()));
   // Detour components of p_0 (docs/engine.md, Planning), unless RRT* seeding makes its own.
   if (problem.seeding.method != SeedingMethod::RrtStar || !problem.collision) {
-    WaypointEvaluator probe(problem, *gen, *phases, accel);
+    WaypointEvaluator probe(problem, *gen, *phases);
     ce.initialMixture =
         detourMixture(ce.initialMean, ce.initialCovariance, thrustBoundary, sigma, probe);
   }
