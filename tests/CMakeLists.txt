@@ -13,7 +13,13 @@ set(CUBEPLAN_TSAN_ROOMS planner testbed)
 function(cubeplan_label_cli_tests)
   get_property(tests DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} PROPERTY TESTS)
   foreach(t IN LISTS tests)
-    if(t MATCHES "^cli\\.")
+    if(t MATCHES "^cli\\.builtin\\.crater-.*-polyhedron\\.")
+      # The two polyhedron-gravity plans (and the checks of their exports, which would pull
+      # them in as fixtures) take 600 of the 900 CPU-s the command-line suite needs under
+      # the sanitizers: their first iteration fills the gravity lattice. The field and
+      # planning in it are in the planner suite, which the sanitizers run.
+      set_property(TEST ${t} APPEND PROPERTY LABELS cli)
+    elseif(t MATCHES "^cli\\.")
       set_property(TEST ${t} APPEND PROPERTY LABELS cli sanitize)
     endif()
   endforeach()
@@ -38,7 +44,14 @@ function(cubeplan_add_test_room room)
   if(room IN_LIST CUBEPLAN_TSAN_ROOMS)
     list(APPEND labels tsan)
   endif()
-  gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
+  gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60)
+  # The labels go on the discovered tests from a script ctest reads after the discovery's
+  # own: gtest_discover_tests(PROPERTIES LABELS "a;b") splits the list, so only the first
+  # label was set and the sanitize and tsan presets ran none of these suites.
+  set(script "${CMAKE_CURRENT_BINARY_DIR}/test_${room}_labels.cmake")
+  file(GENERATE OUTPUT "${script}"
+       CONTENT "if(test_${room}_TESTS)\n  set_tests_properties(\${test_${room}_TESTS} PROPERTIES LABELS \"${labels}\")\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
 endfunction()
 
 cubeplan_add_test_room(planner cubeplan::planner)
