@@ -6,6 +6,14 @@ include(GoogleTest)
 # (docs/reliability.md). The command-line tests get theirs at the end of this directory,
 # so a cli.* test added anywhere in this file is labelled.
 set(CUBEPLAN_SANITIZE_ROOMS planner scene)
+# Left out of the sanitize label, to keep the sanitize stage within CI's time (each takes
+# one to four minutes under the sanitizers): the boundary-state flights of the
+# polyhedron-gravity built-ins, whose first iteration fills the gravity lattice (the field
+# is tested in the planner room, which runs); and the statistical repeats of code other
+# sanitized tests run once: ten seeded narrow-slot plans, sixty random trajectories of
+# the swept check, the two air-table flights.
+set(CUBEPLAN_SANITIZE_SKIP
+    "_polyhedron|^NarrowSlot[.]SeededByRrtStar|^SweptCollision[.]SoundOnRandomTrajectories|^AirTable[.].*PlanFliesToTheGoal")
 # ThreadSanitizer (the tsan preset) runs the rooms with threads of their own: the
 # planner's worker pool, the testbed's calibration and camera-view sessions, the ground
 # station and the link; the planner runner's suite adds the label itself.
@@ -48,9 +56,18 @@ function(cubeplan_add_test_room room)
   # The labels go on the discovered tests from a script ctest reads after the discovery's
   # own: gtest_discover_tests(PROPERTIES LABELS "a;b") splits the list, so only the first
   # label was set and the sanitize and tsan presets ran none of these suites.
+  # Tests matching CUBEPLAN_SANITIZE_SKIP keep their other labels only.
+  set(unsanitized ${labels})
+  list(REMOVE_ITEM unsanitized sanitize)
   set(script "${CMAKE_CURRENT_BINARY_DIR}/test_${room}_labels.cmake")
-  file(GENERATE OUTPUT "${script}"
-       CONTENT "if(test_${room}_TESTS)\n  set_tests_properties(\${test_${room}_TESTS} PROPERTIES LABELS \"${labels}\")\nendif()\n")
+  file(GENERATE OUTPUT "${script}" CONTENT "foreach(t IN LISTS test_${room}_TESTS)
+  if(t MATCHES \"${CUBEPLAN_SANITIZE_SKIP}\")
+    set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${unsanitized}\")
+  else()
+    set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${labels}\")
+  endif()
+endforeach()
+")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
 endfunction()
 
