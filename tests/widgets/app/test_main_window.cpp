@@ -30,6 +30,7 @@
 #include <future>
 #include <nlohmann/json.hpp>
 
+#include "../held_importer.hpp"
 #include "app/gui/autosave.hpp"
 #include "app/gui/main_window.hpp"
 #include "planner/export.hpp"
@@ -94,36 +95,7 @@ void answerNextBox(const QString& button, QString* text = nullptr) {
 
 bool planWith(MainWindow& w, int samples, int iterations, std::uint64_t seed);
 
-// A slow importer for the process's mesh repository: every import waits until release()
-// (then imports in this process); the in-process importer comes back with the object's
-// end. Installing an importer empties the repository, so each file is imported anew.
-class HeldImporter {
- public:
-  HeldImporter() {
-    scene::MeshRepository::global().setImporter(
-        [gate = gate_](const std::string& path, double scale) {
-          gate.wait();
-          return scene::importMesh(path, scale);
-        });
-  }
-  ~HeldImporter() {
-    release();
-    scene::MeshRepository::global().setImporter({});
-  }
-  HeldImporter(const HeldImporter&) = delete;
-  HeldImporter& operator=(const HeldImporter&) = delete;
-  void release() {
-    if (!released_) {
-      released_ = true;
-      promise_.set_value();
-    }
-  }
-
- private:
-  std::promise<void> promise_;
-  std::shared_future<void> gate_ = promise_.get_future().share();
-  bool released_ = false;
-};
+using cubeplan::testing::HeldImporter;
 
 void closeErrorBoxes(QWidget* w) {
   for (QMessageBox* box : w->findChildren<QMessageBox*>("errorMessage")) {

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "../held_importer.hpp"
 #include "planner/thrusters.hpp"
 #include "scene/mesh_repository.hpp"
 #include "scene/problem.hpp"
@@ -72,40 +73,7 @@ T* child(QObject* parent, const char* name) {
   return w;
 }
 
-// A slow (or failing) importer for the process's mesh repository: every import waits
-// until release(), then imports in this process or, with `fail`, refuses the file. The
-// in-process importer comes back with the object's end. Installing an importer empties
-// the repository, so each file is imported anew.
-class HeldImporter {
- public:
-  explicit HeldImporter(bool fail = false) {
-    scene::MeshRepository::global().setImporter(
-        [gate = gate_, fail](const std::string& path, double scale) {
-          gate.wait();
-          if (fail) {
-            throw scene::MeshError(path, "the test importer refuses it");
-          }
-          return scene::importMesh(path, scale);
-        });
-  }
-  ~HeldImporter() {
-    release();
-    scene::MeshRepository::global().setImporter({});
-  }
-  HeldImporter(const HeldImporter&) = delete;
-  HeldImporter& operator=(const HeldImporter&) = delete;
-  void release() {
-    if (!released_) {
-      released_ = true;
-      promise_.set_value();
-    }
-  }
-
- private:
-  std::promise<void> promise_;
-  std::shared_future<void> gate_ = promise_.get_future().share();
-  bool released_ = false;
-};
+using cubeplan::testing::HeldImporter;
 
 }  // namespace
 

@@ -14,6 +14,7 @@
 #include <numbers>
 #include <random>
 
+#include "../held_importer.hpp"
 #include "planner/planning.hpp"
 #include "scene/mesh_repository.hpp"
 #include "scene/problem.hpp"
@@ -141,36 +142,7 @@ bool waitForMeshes(const SceneView& view) {
   return QTest::qWaitFor([&view] { return view.meshesLoading() == 0; }, 60000);
 }
 
-// A slow importer for the process's mesh repository: every import waits until release()
-// (then imports in this process); the in-process importer comes back with the object's
-// end. Installing an importer empties the repository, so each file is imported anew.
-class HeldImporter {
- public:
-  HeldImporter() {
-    scene::MeshRepository::global().setImporter(
-        [gate = gate_](const std::string& path, double scale) {
-          gate.wait();
-          return scene::importMesh(path, scale);
-        });
-  }
-  ~HeldImporter() {
-    release();
-    scene::MeshRepository::global().setImporter({});
-  }
-  HeldImporter(const HeldImporter&) = delete;
-  HeldImporter& operator=(const HeldImporter&) = delete;
-  void release() {
-    if (!released_) {
-      released_ = true;
-      promise_.set_value();
-    }
-  }
-
- private:
-  std::promise<void> promise_;
-  std::shared_future<void> gate_ = promise_.get_future().share();
-  bool released_ = false;
-};
+using cubeplan::testing::HeldImporter;
 
 // The rock of the cache test: fels.3ds 35 cm across, beside the servicer.
 scene::ObstacleSpec rockObstacle() {
