@@ -156,16 +156,17 @@ fs::path resolvePath(const fs::path& base, const std::string& p) {
 }
 
 // Rethrows a planner validation error with the file, prefixing the field path.
+std::string fieldOf(const InvalidInput& e, const std::string& prefix,
+                    const std::map<std::string, std::string>& rename) {
+  if (const auto it = rename.find(e.field()); it != rename.end()) {
+    return it->second;
+  }
+  return prefix.empty() ? e.field() : prefix + "." + e.field();
+}
+
 [[noreturn]] void rethrow(const Context& c, const InvalidInput& e, const std::string& prefix,
                           const std::map<std::string, std::string>& rename) {
-  std::string field = e.field();
-  const std::string& problem = e.problem();
-  if (const auto it = rename.find(field); it != rename.end()) {
-    field = it->second;
-  } else if (!prefix.empty()) {
-    field = prefix + "." + field;
-  }
-  fail(c, field, problem);
+  fail(c, fieldOf(e, prefix, rename), e.problem());
 }
 
 }  // namespace detail

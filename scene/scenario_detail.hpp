@@ -49,7 +49,12 @@ struct Context {
 /// Throws ScenarioError(c.file, path, problem).
 [[noreturn]] void fail(const Context& c, const std::string& path, const std::string& problem);
 
-/// Rethrows a planner validation error with the file, prefixing the field path.
+/// The scenario field a planner validation error names: its field renamed by `rename`,
+/// or else prefixed by "prefix." (as is with an empty prefix).
+std::string fieldOf(const planner::InvalidInput& e, const std::string& prefix,
+                    const std::map<std::string, std::string>& rename = {});
+
+/// Rethrows a planner validation error with the file and fieldOf(e, prefix, rename).
 [[noreturn]] void rethrow(const Context& c, const planner::InvalidInput& e,
                           const std::string& prefix,
                           const std::map<std::string, std::string>& rename = {});

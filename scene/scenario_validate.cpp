@@ -92,14 +92,7 @@ class Checker {
     try {
       check();
     } catch (const InvalidInput& e) {
-      std::string field = e.field();
-      const std::string& problem = e.problem();
-      if (const auto it = rename.find(field); it != rename.end()) {
-        field = it->second;
-      } else if (!prefix.empty()) {
-        field = prefix + "." + field;
-      }
-      add(field, problem);
+      add(fieldOf(e, prefix, rename), e.problem());
     }
   }
 };
