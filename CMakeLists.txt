@@ -69,12 +69,14 @@ add_library(cubeplan_ompl INTERFACE IMPORTED)
 target_include_directories(cubeplan_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIR})
 target_link_libraries(cubeplan_ompl INTERFACE ${CUBEPLAN_OMPL_LIBRARY})
 # The testbed room (testbed/): OpenCV for calibration and the LED pose estimation, MRPT's
-# comms and poses for the vehicle link and the table poses, libcrypto for the link's HMAC.
+# comms and poses for the vehicle link and the table poses, libcrypto for the link's HMAC,
+# yaml-cpp to read camera files (OpenCV's own YAML parser hangs on crafted input).
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
 find_package(mrpt-comms REQUIRED)
 find_package(mrpt-poses REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(ZLIB REQUIRED)  # crc32 of the vehicle link's frames
+find_package(yaml-cpp 0.7 REQUIRED)
 add_subdirectory(planner)
 add_subdirectory(scene)
 add_subdirectory(testbed)

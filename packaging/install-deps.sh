@@ -10,7 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   qt6-base-dev libqt6opengl6-dev qt6-charts-dev qt6-svg-dev libgl-dev
   xvfb xauth fonts-dejavu-core
-  libopencv-dev libmrpt-comms-dev libmrpt-poses-dev libssl-dev zlib1g-dev
+  libopencv-dev libmrpt-comms-dev libmrpt-poses-dev libssl-dev zlib1g-dev libyaml-cpp-dev
   clang lld libfuzzer-14-dev libclang-rt-14-dev
 )
 

@@ -1,5 +1,6 @@
 #include "testbed/camera_file.hpp"
 
+#include <yaml-cpp/yaml.h>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -75,85 +76,108 @@ std::string readText(const std::string& path) {
   return s.str();
 }
 
-cv::FileNode required(const cv::FileStorage& fs, const std::string& path,
-                      const std::string& field) {
-  cv::FileNode n = fs[field];
-  if (n.isNone())
-    throw CameraFileError(path, field + ": required field is missing");
-  return n;
-}
-
-int readInt(const cv::FileStorage& fs, const std::string& path, const std::string& field) {
-  const cv::FileNode n = required(fs, path, field);
-  if (!n.isInt())
-    throw CameraFileError(path, field + ": expected an integer");
-  return static_cast<int>(n);
-}
-
-double numberOf(const cv::FileNode& n, const std::string& path, const std::string& field) {
-  if (!n.isInt() && !n.isReal())
-    throw CameraFileError(path, field + ": expected a number");
-  return static_cast<double>(n);
-}
-
-/// An OpenCV matrix node (!!opencv-matrix) as doubles, row-major.
-std::vector<double> readOpenCvMatrix(const cv::FileNode& n, const std::string& path,
-                                     const std::string& field, int* rows, int* cols) {
-  // OpenCV allocates rows × cols as the file says before it reads the data: check the
-  // sizes first (a camera file's matrices are at most 3 × 3 and 1 × 14), so that a
-  // corrupt size cannot ask for gigabytes.
-  if (!n.isMap() || !n["rows"].isInt() || !n["cols"].isInt() || !n["data"].isSeq())
-    throw CameraFileError(path, field +
-                                    ": expected an !!opencv-matrix with integer rows and "
-                                    "cols and a data list");
-  const int r = static_cast<int>(n["rows"]);
-  const int c = static_cast<int>(n["cols"]);
-  if (r < 1 || c < 1 || r > 16 || c > 16 ||
-      static_cast<std::size_t>(r) * static_cast<std::size_t>(c) != n["data"].size())
-    throw CameraFileError(path, field + ": rows × cols = " + std::to_string(r) + " × " +
-                                    std::to_string(c) + " does not match its " +
-                                    std::to_string(n["data"].size()) + " numbers");
-  cv::Mat m;
-  try {
-    n >> m;
-  } catch (const cv::Exception& e) {
-    throw CameraFileError(path, field + ": not a valid matrix (" + e.err + ")");
+/// The top-level map's fields by name. A camera file is a map whose keys are plain
+/// scalars, each given once: another root, a key that is not a scalar or a key given
+/// twice is refused (yaml-cpp would silently keep one of the two).
+class Fields {
+ public:
+  Fields(const YAML::Node& root, const std::string& path) : path_(path) {
+    if (!root.IsMap())
+      throw CameraFileError(path, "expected a map of fields at the top level");
+    for (const auto& kv : root) {
+      if (!kv.first.IsScalar())
+        throw CameraFileError(path, "line " + std::to_string(kv.first.Mark().line + 1) +
+                                        ": a field name must be a plain name");
+      const std::string key = kv.first.Scalar();
+      for (const auto& [k, v] : fields_)
+        if (k == key)
+          throw CameraFileError(path, key + ": given twice");
+      fields_.emplace_back(key, kv.second);
+    }
   }
-  if (m.empty())
-    throw CameraFileError(path, field + ": not a valid matrix");
-  if (m.channels() != 1)
-    throw CameraFileError(path, field + ": expected a single-channel matrix");
-  m.convertTo(m, CV_64F);
-  *rows = m.rows;
-  *cols = m.cols;
-  std::vector<double> v(m.begin<double>(), m.end<double>());
+  /// The field's node; an undefined node when absent.
+  YAML::Node operator[](const std::string& key) const {
+    for (const auto& [k, v] : fields_)
+      if (k == key)
+        return v;
+    return YAML::Node(YAML::NodeType::Undefined);
+  }
+  YAML::Node required(const std::string& key) const {
+    YAML::Node n = (*this)[key];
+    if (!n.IsDefined() || n.IsNull())
+      throw CameraFileError(path_, key + ": required field is missing");
+    return n;
+  }
+
+ private:
+  std::string path_;
+  std::vector<std::pair<std::string, YAML::Node>> fields_;
+};
+
+/// A scalar as T with yaml-cpp's strict conversion (the whole scalar must be the number).
+template <class T>
+bool scalarAs(const YAML::Node& n, T* out) {
+  if (!n.IsScalar())
+    return false;
+  return YAML::convert<T>::decode(n, *out);
+}
+
+int intOf(const YAML::Node& n, const std::string& path, const std::string& field) {
+  int v = 0;
+  if (!scalarAs(n, &v))
+    throw CameraFileError(path, field + ": expected an integer");
   return v;
 }
 
-/// A ROS matrix node {rows, cols, data}.
-std::vector<double> readRosMatrix(const cv::FileNode& n, const std::string& path,
-                                  const std::string& field, int* rows, int* cols) {
-  if (!n.isMap())
-    throw CameraFileError(path, field + ": expected a map with rows, cols and data");
+double numberOf(const YAML::Node& n, const std::string& path, const std::string& field) {
+  double v = 0.0;
+  if (!scalarAs(n, &v))
+    throw CameraFileError(path, field + ": expected a number");
+  return v;
+}
+
+int readInt(const Fields& fields, const std::string& path, const std::string& field) {
+  return intOf(fields.required(field), path, field);
+}
+
+/// A matrix node: a map with integer rows and cols and a data list of rows × cols
+/// numbers, row-major (OpenCV's !!opencv-matrix adds dt, ROS's has no tag). Sizes are
+/// bounded (a camera file's matrices are at most 3 × 4 and 1 × 14).
+std::vector<double> readMatrix(const YAML::Node& n, const std::string& path,
+                               const std::string& field, bool opencv, int* rows, int* cols) {
+  if (!n.IsMap())
+    throw CameraFileError(path, opencv ? field + ": expected an !!opencv-matrix"
+                                       : field + ": expected a map with rows, cols and data");
   for (const char* key : {"rows", "cols", "data"})
-    if (n[key].isNone())
+    if (!n[key].IsDefined())
       throw CameraFileError(path, field + "." + key + ": required field is missing");
-  if (!n["rows"].isInt() || !n["cols"].isInt())
-    throw CameraFileError(path, field + ": rows and cols must be integers");
-  *rows = static_cast<int>(n["rows"]);
-  *cols = static_cast<int>(n["cols"]);
-  const cv::FileNode data = n["data"];
-  if (!data.isSeq())
+  if (opencv) {
+    // OpenCV writes the tag as "!!opencv-matrix"; yaml-cpp expands "!!" to the YAML
+    // tag prefix.
+    const std::string& tag = n.Tag();
+    const std::string suffix = "opencv-matrix";
+    if (tag.size() < suffix.size() ||
+        tag.compare(tag.size() - suffix.size(), suffix.size(), suffix) != 0)
+      throw CameraFileError(path, field + ": expected an !!opencv-matrix");
+    std::string dt;
+    if (!scalarAs(n["dt"], &dt) || dt.empty() ||
+        std::string("ucwsifd").find(dt[0]) == std::string::npos || dt.size() != 1)
+      throw CameraFileError(path, field + ".dt: expected one of u, c, w, s, i, f, d");
+  }
+  *rows = intOf(n["rows"], path, field + ".rows");
+  *cols = intOf(n["cols"], path, field + ".cols");
+  const YAML::Node data = n["data"];
+  if (!data.IsSequence())
     throw CameraFileError(path, field + ".data: expected a list of numbers");
-  if (*rows < 0 || *cols < 0 ||
+  if (*rows < 0 || *cols < 0 || *rows > 16 || *cols > 16 ||
       static_cast<std::size_t>(*rows) * static_cast<std::size_t>(*cols) != data.size())
     throw CameraFileError(path, field + ".data: has " + std::to_string(data.size()) +
                                     " numbers, rows × cols = " + std::to_string(*rows) + " × " +
                                     std::to_string(*cols));
   std::vector<double> v;
-  int i = 0;
-  for (const auto& e : data)
-    v.push_back(numberOf(e, path, field + ".data[" + std::to_string(i++) + "]"));
+  v.reserve(data.size());
+  for (std::size_t i = 0; i < data.size(); ++i)
+    v.push_back(numberOf(data[i], path, field + ".data[" + std::to_string(i) + "]"));
   return v;
 }
 
@@ -320,15 +344,13 @@ CameraModel parseCameraText(std::string text, const std::string& path, CameraFil
 }  // namespace
 
 CameraModel parseCameraFile(std::string text, const std::string& path, CameraFileFormat* format) {
-  // OpenCV's FileStorage throws cv::Exception from its accessors for some malformed
-  // documents (e.g. a root that is not a map), and std::length_error for a garbled
-  // string length: every one becomes a CameraFileError.
+  // yaml-cpp reports syntax errors as YAML::ParserException (handled where the text is
+  // parsed) and a document nested beyond its recursion guard as YAML::DeepRecursion;
+  // every other exception on the way becomes a CameraFileError too.
   try {
     return parseCameraText(std::move(text), path, format);
   } catch (const CameraFileError&) {
     throw;
-  } catch (const cv::Exception& e) {
-    throw CameraFileError(path, "not a valid YAML camera file (" + e.err + ")");
   } catch (const std::exception& e) {
     throw CameraFileError(path, std::string("not a valid YAML camera file (") + e.what() + ")");
   }
@@ -336,24 +358,24 @@ CameraModel parseCameraFile(std::string text, const std::string& path, CameraFil
 
 namespace {
 
-/// What cannot be a camera file, refused before OpenCV's FileStorage parses it:
-/// - more than kMaxCameraFileBytes (a camera file of either format is about 1 KiB);
+/// The text is read with yaml-cpp (the YAML library ROS's camera_calibration_parsers
+/// reads camera_info with; fuzzed upstream, with a recursion guard). OpenCV's own
+/// FileStorage parser, used until the fuzzer found three inputs that made OpenCV 4.6
+/// loop forever (tests/data/fuzz/camera-second-document.yml,
+/// camera-directive-after-start.yml, camera-top-level-sequence.yml), reads none of it.
+/// Before parsing, what cannot be a camera file is refused by its shape, naming the line:
+/// - more than kMaxCameraFileBytes (a camera file of either format is about 1 KiB, a
+///   calibration's with 50 views' extrinsics about 10 KiB);
 /// - a NUL or another control character than tab, line feed and carriage return (not a
-///   YAML text; OpenCV stops reading at a NUL);
+///   YAML text);
 /// - flow collections ([...], {...}) nested deeper than kMaxCameraFileNesting (a camera
-///   file nests one: `data: [...]`; FileStorage recurses once per level without a
-///   bound, so deep nesting would overflow the stack);
+///   file nests one: `data: [...]`);
 /// - anything but blank lines and comments after a document end marker ("..." at the
-///   start of a line), or a second "---" document: a camera file is one YAML document,
-///   and OpenCV 4.6's parser loops forever on a second document that starts with '-';
-/// - a directive line ('%') other than a `%YAML` directive on the first line: OpenCV
-///   writes that one only (ROS files have none), and OpenCV 4.6's parser loops forever
-///   on a '%' line after the document start (found by fuzz_calibration_yaml:
-///   tests/data/fuzz/camera-directive-after-start.yml);
+///   start of a line), or a second "---" document: a camera file is one YAML document;
+/// - a directive line ('%') other than OpenCV's `%YAML:1.0` on the first line (OpenCV
+///   writes that one only, ROS files have none);
 /// - a line that starts with '-' (a top-level sequence item) other than the "---" marker:
-///   both formats are maps at the top level, and OpenCV 4.6's parser loops forever on
-///   such a line after a top-level scalar (found by fuzz_calibration_yaml:
-///   tests/data/fuzz/camera-top-level-sequence.yml).
+///   both formats are maps at the top level.
 constexpr std::size_t kMaxCameraFileBytes = 64 * 1024;
 constexpr int kMaxCameraFileNesting = 8;
 
@@ -369,7 +391,7 @@ void checkCameraText(const std::string& text, const std::string& path) {
     const auto c = static_cast<unsigned char>(text[i]);
     if (c == '\n') {
       ++line;
-      quote = 0;  // OpenCV's strings do not span lines
+      quote = 0;  // a quote left open at the line's end counts as closed
       continue;
     }
     if (c < 0x20 && c != '\t' && c != '\r')
@@ -423,58 +445,51 @@ void checkCameraText(const std::string& text, const std::string& path) {
 
 CameraModel parseCameraText(std::string text, const std::string& path, CameraFileFormat* format) {
   checkCameraText(text, path);
-  // OpenCV 4.6 refuses YAML without a "%YAML" directive, which ROS files lack: it is
-  // added in memory (so a parse error's line number is two above the file's).
-  if (text.rfind("%YAML", 0) != 0)
-    text = "%YAML:1.0\n---\n" + text;
-  cv::FileStorage fs;
+  // OpenCV writes "%YAML:1.0" as its first line, which is not YAML's "%YAML 1.x"
+  // directive: the line is blanked (line numbers in messages stay the file's).
+  if (text.rfind("%YAML", 0) == 0)
+    text.erase(0, std::min(text.find('\n'), text.size()));
+  YAML::Node root;
   try {
-    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-  } catch (const cv::Exception& e) {
-    throw CameraFileError(path, "not a valid YAML camera file (" + e.err + ")");
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw CameraFileError(path, "not a valid YAML camera file (line " +
+                                    std::to_string(e.mark.line + 1) + ", column " +
+                                    std::to_string(e.mark.column + 1) + ": " + e.msg + ")");
   }
-  if (!fs.isOpened())
-    throw CameraFileError(path, "not a valid YAML camera file");
+  const Fields fields(root, path);
 
   CameraModel camera;
-  camera.width = readInt(fs, path, "image_width");
-  camera.height = readInt(fs, path, "image_height");
-  const cv::FileNode km = required(fs, path, "camera_matrix");
-  const bool opencv = km.isMap() && !km["dt"].isNone();
+  camera.width = readInt(fields, path, "image_width");
+  camera.height = readInt(fields, path, "image_height");
+  const YAML::Node km = fields.required("camera_matrix");
+  const bool opencv = km.IsMap() && km["dt"].IsDefined();
   if (format)
     *format = opencv ? CameraFileFormat::OpenCv : CameraFileFormat::Ros;
   int rows = 0, cols = 0;
+  const std::vector<double> k = readMatrix(km, path, "camera_matrix", opencv, &rows, &cols);
+  camera.K = toK(k, rows, cols, path);
+  if (const YAML::Node name = fields["camera_name"]; name.IsDefined()) {
+    if (!scalarAs(name, &camera.name))
+      throw CameraFileError(path, "camera_name: expected a name");
+  }
   if (opencv) {
-    const std::vector<double> k = readOpenCvMatrix(km, path, "camera_matrix", &rows, &cols);
-    camera.K = toK(k, rows, cols, path);
-    const cv::FileNode dn = required(fs, path, "distortion_coefficients");
-    if (dn.isMap() && !dn["dt"].isNone()) {
-      camera.distortion = readOpenCvMatrix(dn, path, "distortion_coefficients", &rows, &cols);
-      if (rows != 1 && cols != 1)
-        throw CameraFileError(path, "distortion_coefficients: expected a row or column vector");
-    } else {
-      throw CameraFileError(path, "distortion_coefficients: expected an !!opencv-matrix");
-    }
-    if (const cv::FileNode name = fs["camera_name"]; name.isString())
-      camera.name = static_cast<std::string>(name);
+    camera.distortion = readMatrix(fields.required("distortion_coefficients"), path,
+                                   "distortion_coefficients", true, &rows, &cols);
+    if (rows != 1 && cols != 1)
+      throw CameraFileError(path, "distortion_coefficients: expected a row or column vector");
   } else {
-    const std::vector<double> k = readRosMatrix(km, path, "camera_matrix", &rows, &cols);
-    camera.K = toK(k, rows, cols, path);
-    const cv::FileNode name = fs["camera_name"];
-    if (name.isString())
-      camera.name = static_cast<std::string>(name);
     std::string model = "plumb_bob";
-    if (const cv::FileNode m = fs["distortion_model"]; !m.isNone()) {
-      if (!m.isString())
+    if (const YAML::Node m = fields["distortion_model"]; m.IsDefined()) {
+      if (!scalarAs(m, &model))
         throw CameraFileError(path, "distortion_model: expected a name");
-      model = static_cast<std::string>(m);
     }
     if (model != "plumb_bob" && model != "rational_polynomial")
       throw CameraFileError(path, "distortion_model: '" + model +
                                       "' is not supported (plumb_bob or rational_polynomial; "
                                       "a fisheye camera needs another model)");
-    camera.distortion = readRosMatrix(required(fs, path, "distortion_coefficients"), path,
-                                      "distortion_coefficients", &rows, &cols);
+    camera.distortion = readMatrix(fields.required("distortion_coefficients"), path,
+                                   "distortion_coefficients", false, &rows, &cols);
     if (rows != 1 && cols != 1)
       throw CameraFileError(path, "distortion_coefficients: expected a row or column vector");
     const std::size_t n = camera.distortion.size();

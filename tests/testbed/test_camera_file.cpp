@@ -246,21 +246,70 @@ TEST(CameraFile, WriteRefusesInvalidCameraAndKeepsOldFile) {
   fs::remove_all(dir);
 }
 
-// Found by fuzz_calibration_yaml: "cols:(0" made OpenCV allocate rows × cols from a
-// garbage size (85 GB) before reading the data. The sizes are checked first.
+// Found by fuzz_calibration_yaml: "cols:(0" made OpenCV's reader allocate rows × cols
+// from a garbage size (85 GB) before reading the data. yaml-cpp refuses the line; sizes
+// are checked before any data is read.
 TEST(CameraFile, FuzzRegressionCorruptMatrixSizeIsRefused) {
   const std::string path = std::string(CUBEPLAN_TEST_DATA) + "/fuzz/camera-bad-cols.yml";
   try {
     (void)tb::readCameraFile(path);
     FAIL() << "accepted";
   } catch (const tb::CameraFileError& e) {
-    EXPECT_EQ(std::string(e.what()).rfind(path + ": distortion_coefficients: ", 0), 0u) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind(path + ": not a valid YAML camera file (line 20, ", 0),
+              0u)
+        << e.what();
+  }
+  const std::string big =
+      "image_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n  rows: 3\n"
+      "  cols: 3\n  dt: d\n  data: [500, 0, 320, 0, 500, 240, 0, 0, 1]\n"
+      "distortion_coefficients: !!opencv-matrix\n  rows: 100000\n  cols: 100000\n  dt: d\n"
+      "  data: [0, 0, 0, 0, 0]\n";
+  try {
+    (void)tb::parseCameraFile(big, "big.yml");
+    FAIL() << "accepted";
+  } catch (const tb::CameraFileError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "big.yml: distortion_coefficients.data: has 5 numbers, rows × cols = 100000 × "
+              "100000");
   }
 }
 
-// Found by fuzz_calibration_yaml: a document OpenCV parses into something other than a
-// map made FileStorage::operator[] throw cv::Exception out of readCameraFile.
-// And one whose garbled bytes make OpenCV throw std::length_error.
+// The reader is strict about the layout: one map at the top, each field once, OpenCV's
+// matrices tagged !!opencv-matrix with a known dt, integers where integers belong.
+TEST(CameraFile, StrictLayout) {
+  const auto messageOf = [](const std::string& text) {
+    try {
+      (void)tb::parseCameraFile(text, "c.yml");
+    } catch (const tb::CameraFileError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string K =
+      "camera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n"
+      "  data: [500, 0, 320, 0, 500, 240, 0, 0, 1.]\n";
+  const std::string D =
+      "distortion_coefficients: !!opencv-matrix\n  rows: 5\n  cols: 1\n"
+      "  dt: d\n  data: [0., 0., 0., 0., 0.]\n";
+  const std::string size = "image_width: 640\nimage_height: 480\n";
+  EXPECT_EQ(messageOf("%YAML:1.0\n---\n" + size + K + D), "accepted");
+  EXPECT_EQ(messageOf(size + "image_width: 641\n" + K + D), "c.yml: image_width: given twice");
+  EXPECT_EQ(messageOf("[1, 2]\n"), "c.yml: expected a map of fields at the top level");
+  EXPECT_EQ(messageOf("image_width: 640.5\nimage_height: 480\n" + K + D),
+            "c.yml: image_width: expected an integer");
+  std::string untagged = K;
+  untagged.replace(untagged.find(" !!opencv-matrix"), 16, "");
+  EXPECT_EQ(messageOf(size + untagged + D), "c.yml: camera_matrix: expected an !!opencv-matrix");
+  std::string badDt = D;
+  badDt.replace(badDt.find("dt: d"), 5, "dt: q");
+  EXPECT_EQ(messageOf(size + K + badDt),
+            "c.yml: distortion_coefficients.dt: expected one of u, c, w, s, i, f, d");
+  EXPECT_EQ(messageOf(size + "camera_name: [a]\n" + K + D), "c.yml: camera_name: expected a name");
+}
+
+// Found by fuzz_calibration_yaml: a document OpenCV parsed into something other than a
+// map made FileStorage::operator[] throw cv::Exception out of readCameraFile, and one
+// whose garbled bytes made OpenCV throw std::length_error. Both are CameraFileErrors.
 TEST(CameraFile, FuzzRegressionBrokenDocumentIsACameraFileError) {
   for (const char* name : {"camera-broken-document.yml", "camera-garbled-string.yml"}) {
     const std::string path = std::string(CUBEPLAN_TEST_DATA) + "/fuzz/" + name;
@@ -275,9 +324,9 @@ TEST(CameraFile, FuzzRegressionBrokenDocumentIsACameraFileError) {
 
 // Found by fuzz_calibration_yaml (-timeout=5): a valid camera file followed by a document
 // end marker and a line starting with '-' made OpenCV 4.6's FileStorage::open loop
-// forever (its parser expects "---" there and does not move on). A camera file is one
-// YAML document: what follows "..." is refused before OpenCV reads the text.
-TEST(CameraFile, FuzzRegressionSecondDocumentIsRefusedBeforeOpenCv) {
+// forever (its parser expected "---" there and did not move on). A camera file is one
+// YAML document: what follows "..." is refused before the text is parsed.
+TEST(CameraFile, FuzzRegressionSecondDocumentIsRefused) {
   const std::string path = std::string(CUBEPLAN_TEST_DATA) + "/fuzz/camera-second-document.yml";
   try {
     (void)tb::readCameraFile(path);
@@ -296,8 +345,8 @@ TEST(CameraFile, FuzzRegressionSecondDocumentIsRefusedBeforeOpenCv) {
 
 // Found by fuzz_calibration_yaml: a '%' directive line after "--- %YAML:1.0" kept OpenCV
 // 4.6's FileStorage::open busy for ever. Directives other than a first-line %YAML are
-// refused before OpenCV parses the text; the first-line directive OpenCV writes stays.
-TEST(CameraFile, FuzzRegressionDirectiveAfterStartIsRefusedBeforeOpenCv) {
+// refused before the text is parsed; the first-line directive OpenCV writes stays.
+TEST(CameraFile, FuzzRegressionDirectiveAfterStartIsRefused) {
   const std::string path =
       std::string(CUBEPLAN_TEST_DATA) + "/fuzz/camera-directive-after-start.yml";
   try {
@@ -319,8 +368,8 @@ TEST(CameraFile, FuzzRegressionDirectiveAfterStartIsRefusedBeforeOpenCv) {
 
 // Found by fuzz_calibration_yaml: a line starting with '-' after a top-level scalar (no
 // "%YAML" header, so the ROS form) kept OpenCV 4.6's FileStorage::open busy for ever.
-// Both formats are maps at the top level: such a line is refused before OpenCV parses.
-TEST(CameraFile, FuzzRegressionTopLevelSequenceIsRefusedBeforeOpenCv) {
+// Both formats are maps at the top level: such a line is refused before parsing.
+TEST(CameraFile, FuzzRegressionTopLevelSequenceIsRefused) {
   const std::string path = std::string(CUBEPLAN_TEST_DATA) + "/fuzz/camera-top-level-sequence.yml";
   try {
     (void)tb::readCameraFile(path);
@@ -332,9 +381,9 @@ TEST(CameraFile, FuzzRegressionTopLevelSequenceIsRefusedBeforeOpenCv) {
   EXPECT_THROW((void)tb::parseCameraFile("image_width: 2\n- 1\n", "s.yml"), tb::CameraFileError);
 }
 
-// What cannot be a camera file is refused by its shape before OpenCV parses it, naming
+// What cannot be a camera file is refused by its shape before it is parsed, naming
 // the line: a control character, collections nested deeper than 8, more than 64 KiB.
-TEST(CameraFile, TextThatCannotBeACameraFileIsRefusedBeforeOpenCv) {
+TEST(CameraFile, TextThatCannotBeACameraFileIsRefusedBeforeParsing) {
   const auto messageOf = [](const std::string& text) {
     try {
       (void)tb::parseCameraFile(text, "c.yml");
@@ -352,4 +401,15 @@ TEST(CameraFile, TextThatCannotBeACameraFileIsRefusedBeforeOpenCv) {
             std::string::npos);
   EXPECT_EQ(messageOf(std::string(64 * 1024 + 1, ' ')),
             "c.yml: the file is 65537 bytes; camera files above 65536 bytes are refused");
+}
+
+// The shape of the third input that kept OpenCV 4.6's parser busy for ever (an indented
+// dash line and a quoted line holding dashes, found by fuzz_calibration_yaml before the
+// reader moved to yaml-cpp) is now an ordinary error, as are variations of it.
+TEST(CameraFile, FormerOpenCvHangShapesAreOrdinaryErrors) {
+  for (const std::string text :
+       {"  -----------\n\"----\"\n", "%YAML:1.0\n---\n  ----\n'----'\n",
+        "image_width: 2\n  ------\n\"---- x\"\n", "a:\n  ----\n  \"----\": 1\n"}) {
+    EXPECT_THROW((void)tb::parseCameraFile(text, "h.yml"), tb::CameraFileError) << text;
+  }
 }
