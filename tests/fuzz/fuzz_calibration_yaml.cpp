@@ -2,8 +2,9 @@
 // camera_info) as `vpe`, the calibration panel and the camera view read it
 // (testbed::parseCameraFile).
 //
-// Expected rejections are CameraFileError naming the file and field; anything else (an
-// OpenCV exception escaping, a crash) is a bug. What is accepted passes validateCamera.
+// Expected rejections are CameraFileError naming the file and field; anything else (a
+// yaml-cpp exception escaping, a crash, a hang) is a bug. yaml-cpp is a system library
+// and not instrumented: coverage guides the fuzzer through our reader only. What is accepted passes validateCamera.
 #include <cstddef>
 #include <cstdint>
 #include <string>
