@@ -264,6 +264,32 @@ bool ranksBefore(const Evaluation& x, const Evaluation& y) {
   return a.cost < b.cost;
 }
 
+std::optional<std::vector<Evaluation>> evaluateAll(
+    const std::vector<Eigen::VectorXd>& samples, int threads,
+    const std::function<std::unique_ptr<SampleEvaluator>()>& makeEvaluator, std::stop_token stop) {
+  if (threads < 0 || threads > 1024) {
+    throw InvalidInput("planner.threads",
+                       "must be between 0 (all cores) and 1024, got " + str(threads));
+  }
+  if (!makeEvaluator) {
+    throw InvalidInput("problem.make_evaluator", "is not set");
+  }
+  std::vector<Evaluation> out(samples.size());
+  if (samples.empty()) {
+    return out;
+  }
+  int t = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
+  t = std::clamp(t, 1, static_cast<int>(samples.size()));
+  std::vector<int> indices(samples.size());
+  std::iota(indices.begin(), indices.end(), 0);
+  std::vector<unsigned char> done(samples.size(), 0);
+  EvaluationPool pool(t, makeEvaluator);
+  if (!pool.evaluate(samples, indices, false, out, done, std::move(stop))) {
+    return std::nullopt;
+  }
+  return out;
+}
+
 std::function<std::unique_ptr<SampleEvaluator>()> evaluatorFromFunction(
     std::function<Evaluation(const Eigen::VectorXd&)> f) {
   if (!f) {

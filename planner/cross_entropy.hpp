@@ -5,6 +5,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <span>
 #include <stop_token>
 #include <vector>
@@ -124,6 +125,19 @@ class SampleEvaluator {
 /// all workers and must be thread safe.
 std::function<std::unique_ptr<SampleEvaluator>()> evaluatorFromFunction(
     std::function<Evaluation(const Eigen::VectorXd&)> f);
+
+/// Evaluates every sample with SampleEvaluator::evaluate() on `threads` workers (0 = all
+/// cores; never more than there are samples), each with its own evaluator from
+/// `makeEvaluator`, the calling thread among them, as the optimizer does (the same
+/// rules for the evaluators). result[i] belongs to samples[i], whatever the thread count.
+/// Returns std::nullopt when `stop` was requested before every sample was evaluated; an
+/// exception thrown by an evaluator is rethrown. For work before an optimization, such as
+/// ranking candidate means of p_0. Throws InvalidInput naming "planner.threads" or
+/// "problem.make_evaluator".
+std::optional<std::vector<Evaluation>> evaluateAll(
+    const std::vector<Eigen::VectorXd>& samples, int threads,
+    const std::function<std::unique_ptr<SampleEvaluator>()>& makeEvaluator,
+    std::stop_token stop = {});
 
 struct CrossEntropyProblem {
   Eigen::VectorXd initialMean;        ///< μ0 ∈ R^n, n ≥ 1

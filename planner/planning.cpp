@@ -8,7 +8,10 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <numbers>
+#include <numeric>
+#include <optional>
 #include <string>
 
 #include "planner/attitude_phases.hpp"
@@ -495,15 +498,17 @@ Eigen::VectorXd encodeWaypoints(const Eigen::Matrix3Xd& positions,
 
 // Detour components of p_0 (docs/engine.md, Planning): bends of the straight line (the
 // broad Gaussian's mean μ0) around it, ranked by one evaluation each before the first
-// iteration. A bend moves the interior waypoints by h·sin(π f) along a direction u
+// iteration (in parallel on the optimizer's thread count; the ranking does not depend on
+// it). A bend moves the interior waypoints by h·sin(π f) along a direction u
 // perpendicular to the start–goal line (f ∈ (0, 1) the waypoint's place along it):
 // kDetourDirections directions, h = σ/2, σ and 3σ/2. The kDetourComponents best bends by
 // the optimizer's ranking share half of p_0's weight, each N(bend, Σ0 · kDetourScale);
 // the broad N(μ0, Σ0) keeps the other half. Returns an empty mixture (p_0 = N(μ0, Σ0))
-// when start and goal coincide.
+// when start and goal coincide or `stop` was requested.
 GaussianMixture detourMixture(const Eigen::VectorXd& line, const Eigen::MatrixXd& covariance,
                               const BoundaryConditions& boundary, double sigma,
-                              SampleEvaluator& evaluator) {
+                              const std::function<std::unique_ptr<SampleEvaluator>()>& evaluators,
+                              int threads, std::stop_token stop) {
   const Vector3d d = boundary.goalPosition - boundary.start.x;
   if (d.norm() < 1e-9) {
     return {};
@@ -514,7 +519,7 @@ GaussianMixture detourMixture(const Eigen::VectorXd& line, const Eigen::MatrixXd
   const Vector3d e1 = (Vector3d::Unit(k) - a[k] * a).normalized();
   const Vector3d e2 = a.cross(e1);
   const int m = static_cast<int>(line.size() / 7);
-  std::vector<std::pair<Eigen::VectorXd, Evaluation>> bends;
+  std::vector<Eigen::VectorXd> bends;
   Eigen::VectorXd z = line;
   for (const double h : {0.5 * sigma, sigma, 1.5 * sigma}) {
     for (int dir = 0; dir < kDetourDirections; ++dir) {
@@ -524,18 +529,26 @@ GaussianMixture detourMixture(const Eigen::VectorXd& line, const Eigen::MatrixXd
         const double f = static_cast<double>(i + 1) / static_cast<double>(m + 1);
         z.segment<3>(7 * i) = line.segment<3>(7 * i) + h * std::sin(std::numbers::pi * f) * u;
       }
-      bends.emplace_back(z, evaluator.evaluate(z));
+      bends.push_back(z);
     }
   }
-  std::stable_sort(bends.begin(), bends.end(),
-                   [](const auto& x, const auto& y) { return ranksBefore(x.second, y.second); });
+  const std::optional<std::vector<Evaluation>> values =
+      evaluateAll(bends, threads, evaluators, std::move(stop));
+  if (!values) {
+    return {};
+  }
+  std::vector<std::size_t> order(bends.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+    return ranksBefore((*values)[x], (*values)[y]);
+  });
   const int count = std::min(kDetourComponents, static_cast<int>(bends.size()));
   std::vector<double> weights{0.5};
   std::vector<Eigen::VectorXd> means{line};
   std::vector<Eigen::MatrixXd> covariances{covariance};
   for (int c = 0; c < count; ++c) {
     weights.push_back(0.5 / count);
-    means.push_back(bends[static_cast<std::size_t>(c)].first);
+    means.push_back(bends[order[static_cast<std::size_t>(c)]]);
     covariances.push_back(covariance * kDetourScale);
   }
   return GaussianMixture(std::move(weights), std::move(means), std::move(covariances));
@@ -595,11 +608,17 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       }
     }
   };
+  const PlanningProblem* pp = &problem;
+  const AttitudePhases* ph = phases.get();
+  auto evaluatorsFor = [pp, ph](const TrajectoryGenerator* g) {
+    return [pp, g, ph]() -> std::unique_ptr<SampleEvaluator> {
+      return std::make_unique<WaypointEvaluator>(*pp, *g, *ph);
+    };
+  };
   // Detour components of p_0 (docs/engine.md, Planning), unless RRT* seeding makes its own.
   if (problem.seeding.method != SeedingMethod::RrtStar || !problem.collision) {
-    WaypointEvaluator probe(problem, *gen, *phases);
-    ce.initialMixture =
-        detourMixture(ce.initialMean, ce.initialCovariance, thrustBoundary, sigma, probe);
+    ce.initialMixture = detourMixture(ce.initialMean, ce.initialCovariance, thrustBoundary, sigma,
+                                      evaluatorsFor(gen.get()), problem.optimizer.threads, stop);
   }
   Plan out;
   // Seeding: RRT* paths through the obstacles as further components of p_0, beside the
@@ -642,14 +661,6 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     out.seedingSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - seedingStarted).count();
   }
-  const PlanningProblem* pp = &problem;
-  const AttitudePhases* ph = phases.get();
-  auto evaluatorsFor = [pp, ph](const TrajectoryGenerator* g) {
-    return [pp, g, ph]() -> std::unique_ptr<SampleEvaluator> {
-      return std::make_unique<WaypointEvaluator>(*pp, *g, *ph);
-    };
-  };
-
   out.method = problem.layout.mode() == ActuationMode::SingleAxis ? PlanMethod::Flatness
                                                                   : PlanMethod::Inversion;
   Eigen::VectorXd bestZ;
