@@ -518,3 +518,42 @@ TEST(CrossEntropy, ScreenedSamplesAreEvaluatedInCostOrderOnlyUntilTheEliteIsFull
   EXPECT_LE(oneCalls.load(), 8 * 40);
   EXPECT_GE(oneCalls.load(), 8 * 20);
 }
+
+// evaluateAll (used to rank candidate means of p_0 before a run): every sample's own
+// evaluation in sample order whatever the thread count, one evaluator per worker, nullopt
+// on a stop requested before the end, an evaluator's exception rethrown.
+TEST(CrossEntropy, EvaluateAllInParallel) {
+  std::vector<VectorXd> samples;
+  for (int i = 0; i < 37; ++i) {
+    samples.push_back(VectorXd::Constant(10, 0.1 * i));
+  }
+  for (const int threads : {1, 2, 5}) {
+    std::atomic<int> created{0};
+    const auto values = planner::evaluateAll(samples, threads, [&]() {
+      return std::unique_ptr<planner::SampleEvaluator>(new CountingEvaluator(&created));
+    });
+    ASSERT_TRUE(values.has_value());
+    ASSERT_EQ(values->size(), samples.size());
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      EXPECT_EQ((*values)[i].cost, quadratic10(samples[i]).cost) << "sample " << i;
+    }
+    EXPECT_EQ(created.load(), threads);
+  }
+  std::stop_source stopped;
+  stopped.request_stop();
+  EXPECT_FALSE(planner::evaluateAll(samples, 2, planner::evaluatorFromFunction(quadratic10),
+                                    stopped.get_token())
+                   .has_value());
+  EXPECT_THROW((void)planner::evaluateAll(
+                   samples, 2, planner::evaluatorFromFunction([](const VectorXd& z) -> Evaluation {
+                     if (z[0] > 2.0) {
+                       throw std::runtime_error("boom");
+                     }
+                     return {z[0], 0.0};
+                   })),
+               std::runtime_error);
+  EXPECT_EQ(fieldOf([&] {
+              (void)planner::evaluateAll(samples, -1, planner::evaluatorFromFunction(quadratic10));
+            }),
+            "planner.threads");
+}
