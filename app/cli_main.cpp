@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <filesystem>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -22,6 +23,7 @@
 #include "planner/verification.hpp"
 #include "scene/atomic_file.hpp"
 #include "scene/mesh.hpp"
+#include "scene/mesh_repository.hpp"
 #include "scene/scenario.hpp"
 
 namespace cp = cubeplan::planner;
@@ -353,6 +355,19 @@ int main(int argc, char** argv) {
   if (args[0] == "--version") {
     std::printf("cubeplan-cli %s\n", CUBEPLAN_VERSION);
     return kExitOk;
+  }
+  // Mesh files are imported by cubeplan-mesh-import, next to this program, in a process of
+  // its own: a file that crashes or hangs assimp is an error naming the file (exit 3), as
+  // in the desktop application, and does not end this process.
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const std::string worker = (self.parent_path() / "cubeplan-mesh-import").string();
+  if (ec ||
+      !cubeplan::scene::useMeshImportWorker(cubeplan::scene::MeshRepository::global(), worker)) {
+    std::fprintf(stderr,
+                 "cubeplan-cli: %s is missing; meshes are imported in this process (a mesh "
+                 "file that crashes the importer then ends this program)\n",
+                 worker.c_str());
   }
   try {
     if (args[0] == "verify") {

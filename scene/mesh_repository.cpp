@@ -321,6 +321,18 @@ struct Fd {
 
 }  // namespace
 
+bool useMeshImportWorker(MeshRepository& repository, const std::string& worker,
+                         std::chrono::milliseconds timeout) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(worker, ec)) {
+    return false;
+  }
+  repository.setImporter([worker, timeout](const std::string& path, double scale) {
+    return importMeshInChildProcess(worker, path, scale, timeout);
+  });
+  return true;
+}
+
 MeshImport importMeshInChildProcess(const std::string& worker, const std::string& path,
                                     double scale, std::chrono::milliseconds timeout,
                                     const MeshLimits& limits) {

@@ -91,6 +91,17 @@ MeshImport importMeshInChildProcess(const std::string& worker, const std::string
                                     double scale, std::chrono::milliseconds timeout,
                                     const MeshLimits& limits = {});
 
+/// How long importMeshInChildProcess() waits for one file when the programs install it (a
+/// 10-million-face mesh takes about a minute).
+inline constexpr std::chrono::milliseconds kMeshImportTimeout{120'000};
+
+/// Makes `repository` import every file with importMeshInChildProcess(worker, …, timeout),
+/// when the program `worker` exists (the desktop application and cubeplan-cli look for
+/// cubeplan-mesh-import next to themselves). Returns false, changing nothing, when it does
+/// not.
+bool useMeshImportWorker(MeshRepository& repository, const std::string& worker,
+                         std::chrono::milliseconds timeout = kMeshImportTimeout);
+
 /// The bytes the worker writes: "CPMI1" then the mesh, the counters, the bounds and the
 /// warnings, in native byte order (both ends are the same build). An error is "CPME1"
 /// then the message.

@@ -27,10 +27,6 @@ namespace {
 
 using namespace cubeplan::app;
 
-// How long one mesh file may take to import (a 10-million-face mesh takes about a minute).
-constexpr std::chrono::milliseconds kMeshImportTimeout{
-    120'000};  // exit codes, in this translation unit only
-
 const char* kUsage = R"(usage: cubeplan [SCENARIO]
        cubeplan --headless SCENARIO --out DIR [--samples N] [--iterations N] [--seed S]
                 [--threads N]
@@ -258,12 +254,7 @@ int main(int argc, char** argv) {
       (std::filesystem::path(QCoreApplication::applicationDirPath().toStdString()) /
        "cubeplan-mesh-import")
           .string();
-  if (std::filesystem::exists(worker)) {
-    cubeplan::scene::MeshRepository::global().setImporter(
-        [worker](const std::string& path, double scale) {
-          return cubeplan::scene::importMeshInChildProcess(worker, path, scale, kMeshImportTimeout);
-        });
-  } else {
+  if (!cubeplan::scene::useMeshImportWorker(cubeplan::scene::MeshRepository::global(), worker)) {
     std::fprintf(stderr,
                  "cubeplan: %s is missing; meshes are imported in this process (a bad mesh "
                  "file can then crash the application)\n",

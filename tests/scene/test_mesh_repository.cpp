@@ -171,6 +171,24 @@ TEST_F(MeshRepositoryFiles, ACrashingOrHangingImporterEndsOnlyItsProcess) {
             std::string::npos);
 }
 
+// What the desktop application and cubeplan-cli install at start: a worker that crashes
+// is an error naming the file, from the repository every room uses; a missing worker
+// leaves the repository importing in this process.
+TEST_F(MeshRepositoryFiles, UseMeshImportWorkerInstallsTheChildProcess) {
+  const std::string mesh = kData + "/bunny.obj";
+  MeshRepository repo;
+  EXPECT_FALSE(cubeplan::scene::useMeshImportWorker(repo, (dir_ / "missing").string()));
+  EXPECT_EQ(repo.get(mesh, 1.0)->mesh.triangles.size(), importMesh(mesh).mesh.triangles.size());
+  const std::string crash = write("crash.sh", "#!/bin/sh\nkill -SEGV $$\n", true);
+  ASSERT_TRUE(cubeplan::scene::useMeshImportWorker(repo, crash));
+  EXPECT_EQ(messageOf([&] { (void)repo.get(mesh, 1.0); }),
+            mesh +
+                ": the mesh importer crashed (signal 11) reading it; the file was not "
+                "imported");
+  ASSERT_TRUE(cubeplan::scene::useMeshImportWorker(repo, kWorker));
+  EXPECT_EQ(repo.get(mesh, 0.5)->mesh.triangles.size(), importMesh(mesh).mesh.triangles.size());
+}
+
 TEST(MeshChildProcess, TheRepositoryUsesTheInstalledImporter) {
   int calls = 0;
   MeshRepository repo([&calls](const std::string& path, double scale) {
