@@ -278,23 +278,29 @@ TEST(PolyhedronGravity, CacheIsThreadSafeAndDeterministic) {
   for (int k = 0; k < 400; ++k) {
     points.push_back((5.2 + 0.01 * k) * randomUnit(rng));
   }
-  std::vector<Vector3d> serial(points.size()), parallel(points.size());
+  std::vector<Vector3d> serial(points.size());
   for (std::size_t k = 0; k < points.size(); ++k) {
     serial[k] = a.smoothAcceleration(points[k]);
   }
+  // Threads t and t + 2 ask for the same points at once; each keeps its own results
+  // (one vector per thread: the test itself must not race, ThreadSanitizer runs it).
+  constexpr int kThreads = 4;
+  std::vector<std::vector<Vector3d>> parallel(kThreads, std::vector<Vector3d>(points.size()));
   std::vector<std::thread> threads;
-  for (int t = 0; t < 4; ++t) {
+  for (int t = 0; t < kThreads; ++t) {
     threads.emplace_back([&, t] {
-      for (std::size_t k = static_cast<std::size_t>(t); k < points.size(); k += 2) {
-        parallel[k] = b.smoothAcceleration(points[k]);
+      for (std::size_t k = static_cast<std::size_t>(t % 2); k < points.size(); k += 2) {
+        parallel[static_cast<std::size_t>(t)][k] = b.smoothAcceleration(points[k]);
       }
     });
   }
   for (auto& th : threads) {
     th.join();
   }
-  for (std::size_t k = 0; k < points.size(); ++k) {
-    EXPECT_EQ(serial[k], parallel[k]);
+  for (int t = 0; t < kThreads; ++t) {
+    for (std::size_t k = static_cast<std::size_t>(t % 2); k < points.size(); k += 2) {
+      EXPECT_EQ(serial[k], parallel[static_cast<std::size_t>(t)][k]) << "thread " << t;
+    }
   }
 }
 

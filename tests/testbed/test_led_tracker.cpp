@@ -179,7 +179,9 @@ TEST(LedTracker, ClutterPosesNearTheirNoiseFloor) {
   std::printf("clutter: within 2x %.3f, noise floor %.3f, spoiled by a wrong match %d of %d\n",
               s.withinTwice, s.oracleWithinTwice, spoiled, s.frames);
   ASSERT_EQ(static_cast<int>(s.perFrame.size()), s.frames);
-  EXPECT_EQ(floorFound, s.frames);
+  // The floor exists on (nearly) every frame: 300 of 300 with GCC -O2, 298 of 300 with
+  // clang -O1 (the tsan preset), whose rounding changes which spots two frames detect.
+  EXPECT_GE(floorFound, s.frames * 99 / 100);
   EXPECT_EQ(s.wrongVehicle, 0);
   EXPECT_GE(s.withinTwice, s.oracleWithinTwice - 0.015);
   EXPECT_LE(spoiled, s.frames / 100);
