@@ -32,6 +32,16 @@ double rel(double a, double b) {
   return std::abs(a - b) / std::max(1.0, std::abs(b));
 }
 
+// What parseCameraFile says of `text` named "c.yml": its error, or "accepted".
+std::string messageOf(const std::string& text) {
+  try {
+    (void)tb::parseCameraFile(text, "c.yml");
+  } catch (const tb::CameraFileError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
 tb::CameraModel randomCamera(std::mt19937& rng, std::size_t nd) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   tb::CameraModel c;
@@ -277,14 +287,6 @@ TEST(CameraFile, FuzzRegressionCorruptMatrixSizeIsRefused) {
 // The reader is strict about the layout: one map at the top, each field once, OpenCV's
 // matrices tagged !!opencv-matrix with a known dt, integers where integers belong.
 TEST(CameraFile, StrictLayout) {
-  const auto messageOf = [](const std::string& text) {
-    try {
-      (void)tb::parseCameraFile(text, "c.yml");
-    } catch (const tb::CameraFileError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
   const std::string K =
       "camera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n"
       "  data: [500, 0, 320, 0, 500, 240, 0, 0, 1.]\n";
@@ -384,14 +386,6 @@ TEST(CameraFile, FuzzRegressionTopLevelSequenceIsRefused) {
 // What cannot be a camera file is refused by its shape before it is parsed, naming
 // the line: a control character, collections nested deeper than 8, more than 64 KiB.
 TEST(CameraFile, TextThatCannotBeACameraFileIsRefusedBeforeParsing) {
-  const auto messageOf = [](const std::string& text) {
-    try {
-      (void)tb::parseCameraFile(text, "c.yml");
-    } catch (const tb::CameraFileError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
   EXPECT_EQ(messageOf(std::string("image_width: 640\nimage_height: 4") + '\0' + "80\n"),
             "c.yml: line 2: control character 0: not a YAML text file");
   EXPECT_EQ(messageOf("a: " + std::string(9, '[') + std::string(9, ']') + "\n"),
