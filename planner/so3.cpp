@@ -47,8 +47,7 @@ Vector3d vee(const Matrix3d& W) {
 
 Matrix3d exp(const Vector3d& r) {
   const Coefficients k = coefficients(r.norm());
-  const Matrix3d W = hat(r);
-  return Matrix3d::Identity() + k.a * W + k.b * W * W;
+  return identityPlusHat(r, k.a, k.b);
 }
 
 Vector3d log(const Matrix3d& R) {
@@ -79,8 +78,7 @@ Vector3d log(const Matrix3d& R) {
 
 Matrix3d dexp(const Vector3d& r) {
   const Coefficients k = coefficients(r.norm());
-  const Matrix3d W = hat(r);
-  return Matrix3d::Identity() + k.b * W + k.c * W * W;
+  return identityPlusHat(r, k.b, k.c);
 }
 
 Matrix3d dexpInv(const Vector3d& r) {
@@ -93,8 +91,7 @@ Matrix3d dexpInv(const Vector3d& r) {
     // (2 − θ cot(θ/2)) / (2θ²)
     d = (2.0 - theta / std::tan(0.5 * theta)) / (2.0 * t2);
   }
-  const Matrix3d W = hat(r);
-  return Matrix3d::Identity() - 0.5 * W + d * W * W;
+  return identityPlusHat(r, -0.5, d);
 }
 
 BodyRate bodyRate(const Vector3d& r, const Vector3d& rDot, const Vector3d& rDdot,
@@ -121,8 +118,7 @@ BodyRate bodyRate(const Vector3d& r, const Vector3d& rDot, const Vector3d& rDdot
     dC = oneMinusCos / t4 - 3.0 * (theta - s) / (t4 * theta);
   }
   if (expOut != nullptr) {
-    const Matrix3d W = hat(r);
-    *expOut = Matrix3d::Identity() + k.a * W + k.b * W * W;
+    *expOut = identityPlusHat(r, k.a, k.b, t2);
   }
   const Vector3d rxv = r.cross(rDot);
   const Vector3d rxa = r.cross(rDdot);

@@ -23,6 +23,27 @@ using Eigen::Vector3d;
 
 Matrix3d hat(const Vector3d& w);
 Vector3d vee(const Matrix3d& W);
+/// I + a [r]× + b [r]×² (exp, dexp and their kin are of this form), entry by entry with
+/// [r]×² = r rᵀ − r2 I, r2 = ‖r‖²: no matrix product, for the per-sample paths.
+inline Matrix3d identityPlusHat(const Vector3d& r, double a, double b, double r2) {
+  const double d = 1.0 - b * r2;
+  const Vector3d ar = a * r, br = b * r;
+  Matrix3d E;
+  E(0, 0) = d + br.x() * r.x();
+  E(1, 1) = d + br.y() * r.y();
+  E(2, 2) = d + br.z() * r.z();
+  const double xy = br.x() * r.y(), xz = br.x() * r.z(), yz = br.y() * r.z();
+  E(0, 1) = xy - ar.z();
+  E(1, 0) = xy + ar.z();
+  E(0, 2) = xz + ar.y();
+  E(2, 0) = xz - ar.y();
+  E(1, 2) = yz - ar.x();
+  E(2, 1) = yz + ar.x();
+  return E;
+}
+inline Matrix3d identityPlusHat(const Vector3d& r, double a, double b) {
+  return identityPlusHat(r, a, b, r.squaredNorm());
+}
 
 Matrix3d exp(const Vector3d& r);
 Vector3d log(const Matrix3d& R);
