@@ -17,19 +17,6 @@ using Eigen::Vector3d;
 using Vec7 = Eigen::Matrix<double, 7, 1>;
 using Mat7 = Eigen::Matrix<double, 7, 7>;
 
-// ṡ = M s for s = (x, v, 1): the environment's force is affine in (x, v) for every model.
-Mat7 translationalGenerator(const Environment& env, double mass) {
-  Mat7 M = Mat7::Zero();
-  M.block<3, 3>(0, 3).setIdentity();
-  const Vector3d b = env.force(Vector3d::Zero(), Vector3d::Zero(), mass) / mass;
-  for (int i = 0; i < 3; ++i) {
-    M.block<3, 1>(3, i) = env.force(Vector3d::Unit(i), Vector3d::Zero(), mass) / mass - b;
-    M.block<3, 1>(3, 3 + i) = env.force(Vector3d::Zero(), Vector3d::Unit(i), mass) / mass - b;
-  }
-  M.block<3, 1>(3, 6) = b;
-  return M;
-}
-
 Vec7 stateVector(const Vector3d& x, const Vector3d& v) {
   Vec7 s;
   s << x, v, 1.0;
@@ -85,7 +72,7 @@ AttitudePhases::AttitudePhases(const Vehicle& vehicle, const Environment& enviro
   endCoast_.resize(nEnd + 1);
   startCoast_[0] = stateVector(boundary_.start.x, boundary_.start.v);
   if (environment_.affine()) {
-    generator_ = translationalGenerator(environment_, vehicle_.mass);
+    generator_ = environment_.affineGenerator(vehicle_.mass);
     const Mat7 one = (generator_ * controlStep).exp();
     endCoast_[0] = (generator_ * -endDuration_).exp() *
                    stateVector(boundary_.goalPosition, boundary_.goalVelocity);

@@ -68,19 +68,6 @@ Vec6 wrenchDir(bool torque, int axis, double sense) {
 
 // ---- affine translational dynamics ----------------------------------------------------
 
-// ṡ = M s for s = (x, v, 1): the environment's force is affine in (x, v) for every model.
-Mat7 translationalGenerator(const Environment& env, double mass) {
-  Mat7 M = Mat7::Zero();
-  M.block<3, 3>(0, 3).setIdentity();
-  const Vector3d b = env.force(Vector3d::Zero(), Vector3d::Zero(), mass) / mass;
-  for (int i = 0; i < 3; ++i) {
-    M.block<3, 1>(3, i) = env.force(Vector3d::Unit(i), Vector3d::Zero(), mass) / mass - b;
-    M.block<3, 1>(3, 3 + i) = env.force(Vector3d::Zero(), Vector3d::Unit(i), mass) / mass - b;
-  }
-  M.block<3, 1>(3, 6) = b;
-  return M;
-}
-
 // State-transition matrices Φ(k g), k = 0..K, and Φ(t) for any t.
 class Transition {
  public:
@@ -932,7 +919,7 @@ Plan planBurnCoast(const PlanningProblem& problem, const CrossEntropyOptimizer::
   const double gridStep =
       T / std::max(1.0, std::round(T / std::max(problem.generator.controlStep, kCommandStep)));
   const BurnModel model(problem, *caps);
-  const Transition phi(translationalGenerator(problem.environment, problem.vehicle.mass), gridStep,
+  const Transition phi(problem.environment.affineGenerator(problem.vehicle.mass), gridStep,
                        static_cast<int>(std::lround(T / gridStep)));
   Setup su;
   su.problem = &problem;

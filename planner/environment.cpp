@@ -135,6 +135,23 @@ void Environment::forceDerivatives(const Eigen::Vector3d* x, double mass,
   out[2] = mass * (g.jacobian * x[2] + hvv - 2.0 * spin.cross(x[3]) - spin.cross(spin.cross(x[2])));
 }
 
+Eigen::Matrix<double, 7, 7> Environment::affineGenerator(double mass) const {
+  if (!affine()) {
+    throw std::logic_error(
+        "Environment::affineGenerator: the polyhedron's force is not affine in (x, v)");
+  }
+  using Eigen::Vector3d;
+  Eigen::Matrix<double, 7, 7> M = Eigen::Matrix<double, 7, 7>::Zero();
+  M.block<3, 3>(0, 3).setIdentity();
+  const Vector3d b = force(Vector3d::Zero(), Vector3d::Zero(), mass) / mass;
+  for (int i = 0; i < 3; ++i) {
+    M.block<3, 1>(3, i) = force(Vector3d::Unit(i), Vector3d::Zero(), mass) / mass - b;
+    M.block<3, 1>(3, 3 + i) = force(Vector3d::Zero(), Vector3d::Unit(i), mass) / mass - b;
+  }
+  M.block<3, 1>(3, 6) = b;
+  return M;
+}
+
 Eigen::Vector3d Environment::forceDerivative(const Eigen::Vector3d& xk, const Eigen::Vector3d& xk1,
                                              double mass) const {
   if (model == Model::Hcw) {

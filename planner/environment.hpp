@@ -58,6 +58,10 @@ struct Environment {
   /// the body's centre of mass. Throws InvalidInput naming "environment.body" when the
   /// polyhedron model has no field.
   Eigen::Vector3d force(const Eigen::Vector3d& x, const Eigen::Vector3d& v, double mass) const;
+  /// The affine models' translational dynamics as one linear system: ṡ = M s for
+  /// s = (x, ẋ, 1), M = [0 I 0; A_x A_v b] with f_ext/m = A_x x + A_v ẋ + b read off
+  /// force(). Throws std::logic_error for the polyhedron (not affine).
+  Eigen::Matrix<double, 7, 7> affineGenerator(double mass) const;
   /// k-th time derivative (k ≥ 1) of f_ext along a curve, given x^(k) and x^(k+1): exact
   /// for the affine models only (for the polyhedron use forceDerivatives()).
   Eigen::Vector3d forceDerivative(const Eigen::Vector3d& xk, const Eigen::Vector3d& xk1,
