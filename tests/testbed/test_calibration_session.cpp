@@ -71,11 +71,12 @@ TEST(CalibrationSession, FilesCalibrateAndDropAView) {
     EXPECT_NE(v.label, "left02.jpg");
 }
 
-// A live source (here an image sequence through cv::VideoCapture, each view held for
-// three frames): a still board is captured when it is new by ROS's rule, so the session
-// keeps exactly the views ROS's rule keeps from the same sequence.
-TEST(CalibrationSession, LiveCaptureKeepsStillNovelViews) {
-  const fs::path dir = fs::temp_directory_path() / "cubeplan-calibration-live";
+namespace {
+
+// Writes the chessboard set into `dir` (emptied first) as frame000.jpg, frame001.jpg, …,
+// each view held for three frames, as a live source delivers a still board; returns how
+// many views ROS's rule keeps from that sequence.
+int liveSequence(const fs::path& dir) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   int frame = 0;
@@ -90,7 +91,17 @@ TEST(CalibrationSession, LiveCaptureKeepsStillNovelViews) {
       fs::copy_file(src, dir / name);
     }
   }
-  const int expected = tb::rosProgress(metrics).keptCount;
+  return tb::rosProgress(metrics).keptCount;
+}
+
+}  // namespace
+
+// A live source (here an image sequence through cv::VideoCapture, each view held for
+// three frames): a still board is captured when it is new by ROS's rule, so the session
+// keeps exactly the views ROS's rule keeps from the same sequence.
+TEST(CalibrationSession, LiveCaptureKeepsStillNovelViews) {
+  const fs::path dir = fs::temp_directory_path() / "cubeplan-calibration-live";
+  const int expected = liveSequence(dir);
   tb::CalibrationSession session;
   session.openCamera((dir / "frame%03d.jpg").string());
   auto s = waitFor(session, [](const auto& x) { return x.serial > 1 && !x.cameraOpen && !x.busy; });
@@ -108,21 +119,7 @@ TEST(CalibrationSession, LiveCaptureKeepsStillNovelViews) {
 // sequence (novelty is judged against the views kept, fewer after a drop).
 TEST(CalibrationSession, LiveCaptureCapsTheViews) {
   const fs::path dir = fs::temp_directory_path() / "cubeplan-calibration-cap";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  int frame = 0;
-  std::vector<tb::ViewMetrics> metrics;
-  const tb::Board board;
-  for (const char* n : kNames) {
-    const fs::path src = fs::path(kData) / (std::string(n) + ".jpg");
-    metrics.push_back(tb::viewMetrics(tb::detectBoard(tb::readImage(src.string()), board), board));
-    for (int k = 0; k < 3; ++k) {
-      char name[32];
-      std::snprintf(name, sizeof name, "frame%03d.jpg", frame++);
-      fs::copy_file(src, dir / name);
-    }
-  }
-  const int captured = tb::rosProgress(metrics).keptCount;
+  const int captured = liveSequence(dir);
   ASSERT_GT(captured, 4);
   tb::CalibrationSession session;
   session.setMaxLiveViews(4);

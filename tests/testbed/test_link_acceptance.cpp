@@ -10,8 +10,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <optional>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "scene/scenario.hpp"
 #include "testbed/ground_station.hpp"
@@ -141,6 +144,48 @@ bool fansZero(const State& s) {
 FanCmd fans(std::uint16_t v) {
   return FanCmd{std::vector<std::uint16_t>(6, v), 0};
 }
+
+// A puck plant served in lock-step over the in-process loopback with a ground station on
+// the other end, armed once the first telemetry arrived: what the open-loop flights through
+// the link share. Members are destroyed ground first, then the serving thread (joined),
+// then the link end it used, the server and the plant.
+class ArmedLockstepLink {
+ public:
+  explicit ArmedLockstepLink(std::vector<PuckSimulator> pucks)
+      : plant_(std::move(pucks)), server_(plant_, lockstep()) {
+    auto [groundEnd, vehicleEnd] = makeLoopbackPair();
+    vehicleEnd_ = std::move(vehicleEnd);
+    serving_ =
+        std::jthread([this, v = vehicleEnd_.get()](std::stop_token st) { server_.serve(*v, st); });
+    GroundOptions go;
+    go.lockstep = true;
+    ground_.emplace(std::move(groundEnd), go);
+  }
+  /// Waits for telemetry and arms; false when either took more than 2 s.
+  bool arm() {
+    if (!ground_->waitFor([](const GroundStatus& s) { return s.latest.has_value(); },
+                          std::chrono::seconds(2))) {
+      return false;
+    }
+    ground_->arm();
+    return ground_->waitFor(
+        [](const GroundStatus& s) { return s.latest && s.latest->mode == Mode::Armed; },
+        std::chrono::seconds(2));
+  }
+  GroundStation& ground() { return *ground_; }
+
+ private:
+  static VehicleServerOptions lockstep() {
+    VehicleServerOptions vo;
+    vo.lockstep = true;
+    return vo;
+  }
+  PuckPlant plant_;
+  VehicleServer server_;
+  std::unique_ptr<Transport> vehicleEnd_;
+  std::jthread serving_;
+  std::optional<GroundStation> ground_;
+};
 
 }  // namespace
 
@@ -319,22 +364,9 @@ TEST(LinkAcceptance, OpenLoopFlightThroughTheLinkEndsWhereTheCommandsLead) {
   lagged.step(0.5, zero);  // the lag settles after the last row, as in flight
   direct.step(0.5, zero);
 
-  std::vector<PuckSimulator> pucks{PuckSimulator(config, PuckState{})};
-  PuckPlant plant(std::move(pucks));
-  VehicleServerOptions vo;
-  vo.lockstep = true;
-  VehicleServer server(plant, vo);
-  auto [groundEnd, vehicleEnd] = makeLoopbackPair();
-  std::jthread serving([&, v = vehicleEnd.get()](std::stop_token st) { server.serve(*v, st); });
-  GroundOptions go;
-  go.lockstep = true;
-  GroundStation ground(std::move(groundEnd), go);
-  ASSERT_TRUE(ground.waitFor([](const GroundStatus& s) { return s.latest.has_value(); },
-                             std::chrono::seconds(2)));
-  ground.arm();
-  ASSERT_TRUE(ground.waitFor(
-      [](const GroundStatus& s) { return s.latest && s.latest->mode == Mode::Armed; },
-      std::chrono::seconds(2)));
+  ArmedLockstepLink link({PuckSimulator(config, PuckState{})});
+  ASSERT_TRUE(link.arm());
+  GroundStation& ground = link.ground();
   ground.fly(source);
   ASSERT_TRUE(
       ground.waitFor([](const GroundStatus& s) { return s.finished; }, std::chrono::seconds(30)));
@@ -487,21 +519,9 @@ TEST(LinkAcceptance, AnAirTablePlanFlownOpenLoopEndsWithinReplaysToleranceAndThe
   const double lagAllowance = apart(direct, modulatedIdeal);
 
   // Flown through the link (in process, lock-step) against the default puck.
-  PuckPlant plant({PuckSimulator(puckDefault, start)});
-  VehicleServerOptions vo;
-  vo.lockstep = true;
-  VehicleServer server(plant, vo);
-  auto [groundEnd, vehicleEnd] = makeLoopbackPair();
-  std::jthread serving([&, v = vehicleEnd.get()](std::stop_token st) { server.serve(*v, st); });
-  GroundOptions go;
-  go.lockstep = true;
-  GroundStation ground(std::move(groundEnd), go);
-  ASSERT_TRUE(ground.waitFor([](const GroundStatus& s) { return s.latest.has_value(); },
-                             std::chrono::seconds(2)));
-  ground.arm();
-  ASSERT_TRUE(ground.waitFor(
-      [](const GroundStatus& s) { return s.latest && s.latest->mode == Mode::Armed; },
-      std::chrono::seconds(2)));
+  ArmedLockstepLink link({PuckSimulator(puckDefault, start)});
+  ASSERT_TRUE(link.arm());
+  GroundStation& ground = link.ground();
   ground.fly(commands);
   ASSERT_TRUE(
       ground.waitFor([](const GroundStatus& s) { return s.finished; }, std::chrono::seconds(60)));
