@@ -300,19 +300,8 @@ CalibrationPanel::CalibrationPanel(QWidget* parent) : QWidget(parent) {
   layout->addWidget(split, 1);
   layout->addWidget(status_);
 
-  // The worker: each snapshot posts one refresh unless one is already pending (so the
-  // GUI handles the latest snapshot and skips those it had no time for).
-  std::shared_ptr<std::atomic<bool>> pending = pending_;
-  session_ = std::make_unique<tb::CalibrationSession>([this, pending] {
-    if (!pending->exchange(true))
-      QMetaObject::invokeMethod(
-          this,
-          [this] {
-            pending_->store(false);
-            refresh();
-          },
-          Qt::QueuedConnection);
-  });
+  // The worker: each snapshot posts one refresh unless one is already pending.
+  session_ = std::make_unique<tb::CalibrationSession>(refreshLatest(this, [this] { refresh(); }));
   applyBoard();
   applyFlags();
 

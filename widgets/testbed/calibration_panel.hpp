@@ -2,7 +2,6 @@
 
 #include <QImage>
 #include <QWidget>
-#include <atomic>
 #include <memory>
 
 #include "testbed/calibration_session.hpp"
@@ -131,7 +130,6 @@ class CalibrationPanel : public QWidget {
 
   std::shared_ptr<const testbed::CalibrationSnapshot> shown_;
   SessionErrors errors_;
-  std::shared_ptr<std::atomic<bool>> pending_ = std::make_shared<std::atomic<bool>>(false);
   std::unique_ptr<testbed::CalibrationSession> session_;  // last: destroyed (joined) first
 };
 

@@ -238,17 +238,7 @@ CameraViewDock::CameraViewDock(QWidget* parent) : QDockWidget(tr("Camera View"),
   setWidget(body);
 
   // The worker: each snapshot posts one refresh unless one is already pending.
-  std::shared_ptr<std::atomic<bool>> pending = pending_;
-  session_ = std::make_unique<tb::CameraViewSession>([this, pending] {
-    if (!pending->exchange(true))
-      QMetaObject::invokeMethod(
-          this,
-          [this] {
-            pending_->store(false);
-            refresh();
-          },
-          Qt::QueuedConnection);
-  });
+  session_ = std::make_unique<tb::CameraViewSession>(refreshLatest(this, [this] { refresh(); }));
 
   connect(cameraButton, &QPushButton::clicked, this, [this] {
     const QString f =

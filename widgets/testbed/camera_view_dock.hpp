@@ -5,7 +5,6 @@
 #include <QImage>
 #include <QPointer>
 #include <QWidget>
-#include <atomic>
 #include <memory>
 
 #include "testbed/camera_view_session.hpp"
@@ -121,7 +120,6 @@ class CameraViewDock : public QDockWidget {
 
   std::shared_ptr<const testbed::CameraViewSnapshot> shown_;
   SessionErrors errors_;
-  std::shared_ptr<std::atomic<bool>> pending_ = std::make_shared<std::atomic<bool>>(false);
   std::unique_ptr<testbed::CameraViewSession> session_;  // last: destroyed (joined) first
 };
 

@@ -1,7 +1,10 @@
 #include "widgets/testbed/session_errors.hpp"
 
 #include <QMessageBox>
+#include <QMetaObject>
 #include <QStringList>
+#include <atomic>
+#include <memory>
 
 namespace cubeplan::widgets {
 
@@ -26,6 +29,21 @@ void SessionErrors::show(QWidget* parent, const QString& title,
               lines.size() == 1
                   ? lines.front()
                   : QObject::tr("%1 problems:\n%2").arg(lines.size()).arg(lines.join('\n')));
+}
+
+std::function<void()> refreshLatest(QObject* panel, std::function<void()> refresh) {
+  auto pending = std::make_shared<std::atomic<bool>>(false);
+  return [panel, pending, refresh = std::move(refresh)] {
+    if (!pending->exchange(true)) {
+      QMetaObject::invokeMethod(
+          panel,
+          [pending, refresh] {
+            pending->store(false);
+            refresh();
+          },
+          Qt::QueuedConnection);
+    }
+  };
 }
 
 }  // namespace cubeplan::widgets

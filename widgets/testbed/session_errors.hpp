@@ -1,11 +1,13 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include <QString>
 
+class QObject;
 class QWidget;
 
 namespace cubeplan::widgets {
@@ -25,5 +27,12 @@ class SessionErrors {
  private:
   std::size_t shown_ = 0;
 };
+
+/// The callback a panel gives its testbed session (called on the session's worker after
+/// each snapshot): posts one call of `refresh` to `panel`'s thread unless one is already
+/// pending, so the GUI handles the latest snapshot and skips those it had no time for. A
+/// call still queued when the panel is destroyed is dropped with it (Qt's rule for a
+/// destroyed context object).
+std::function<void()> refreshLatest(QObject* panel, std::function<void()> refresh);
 
 }  // namespace cubeplan::widgets
