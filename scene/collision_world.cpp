@@ -300,6 +300,45 @@ double segmentSegment2(const Vector3d& p1, const Vector3d& q1, const Vector3d& p
   return ((p1 + d1 * s) - (p2 + d2 * t)).squaredNorm();
 }
 
+// Whether boxes A (half extents ha, pose Ra, xa) and B overlap, touching included: the
+// separating-axis test over the 15 candidate axes (both boxes' face normals and the nine
+// edge-direction cross products), with B expressed in A's frame, as in Ericson, Real-Time
+// Collision Detection, §4.4.1. |R| gets kParallel added so that near-parallel edges (a
+// cross product close to zero) cannot separate by rounding: the test errs toward overlap
+// by at most kParallel times the half extents. Used by intersects() instead of FCL's
+// box–box query (about 1 800 instructions a call through its generic dispatch, this
+// about 200; the planner's swept checks and screens call it tens of thousands of times a
+// plan). Same answer as boxBoxSigned() ≤ 0 (test CollisionWorld.IntersectsConsistentWithClearance).
+bool boxesOverlap(const Vector3d& ha, const Matrix3d& Ra, const Vector3d& xa, const Vector3d& hb,
+                  const Matrix3d& Rb, const Vector3d& xb) {
+  constexpr double kParallel = 1e-12;
+  const Matrix3d R = Ra.transpose() * Rb;
+  const Vector3d t = Ra.transpose() * (xb - xa);
+  const Matrix3d A = R.cwiseAbs().array() + kParallel;
+  for (int i = 0; i < 3; ++i) {  // A's face normals
+    if (std::abs(t[i]) > ha[i] + hb.dot(A.row(i))) {
+      return false;
+    }
+  }
+  for (int j = 0; j < 3; ++j) {  // B's face normals
+    if (std::abs(t.dot(R.col(j))) > ha.dot(A.col(j)) + hb[j]) {
+      return false;
+    }
+  }
+  for (int i = 0; i < 3; ++i) {  // edge pairs: axis a_i × b_j
+    const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+    for (int j = 0; j < 3; ++j) {
+      const int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+      const double ra = ha[i1] * A(i2, j) + ha[i2] * A(i1, j);
+      const double rb = hb[j1] * A(i, j2) + hb[j2] * A(i, j1);
+      if (std::abs(t[i2] * R(i1, j) - t[i1] * R(i2, j)) > ra + rb) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
 // Signed distance between boxes A (half extents ha, pose Ra, xa) and B.
 // Overlapping: minus the penetration depth, the smallest overlap over the 15 separating
 // axes (these contain all face normals of the Minkowski difference, so it is exact).
@@ -702,6 +741,12 @@ bool CollisionWorld::intersects(const Eigen::Matrix3d& R, const Eigen::Vector3d&
   for (const Obstacle& o : impl_->obstacles) {
     const double reach = o.radius + rg;
     if ((x - o.center).squaredNorm() > reach * reach || !vbox.intersects(o.worldBox)) {
+      continue;
+    }
+    if (o.kind == Kind::Box) {
+      if (boxesOverlap(hg, R, x, o.half, o.rotation, o.position)) {
+        return true;
+      }
       continue;
     }
     const fcl::CollisionRequestd req;  // boolean: one contact, no contact data

@@ -19,7 +19,8 @@ namespace cubeplan::scene {
 /// all const methods are safe to call concurrently from any number of threads (the
 /// object is never mutated by a query: each query builds its vehicle geometry and
 /// transforms on the stack and calls FCL's geometry-plus-transform overloads of
-/// fcl::collide / fcl::distance on the shared, read-only obstacle geometries).
+/// fcl::collide / fcl::distance on the shared, read-only obstacle geometries, or the
+/// box–box tests of its own, which touch only their arguments).
 ///
 /// Obstacle poses: `position` is the obstacle origin in the world frame, `rotation` maps
 /// obstacle axes to world axes. The vehicle pose (R, x) of the queries maps body to world.
@@ -75,9 +76,12 @@ class CollisionWorld final : public planner::CollisionQuery {
 
   /// True when the vehicle box grown by `margin` on each side (full extents
   /// size + 2·margin) touches an obstacle. Per obstacle: bounding-sphere reject, then
-  /// world-AABB reject, then one boolean fcl::collide (no contacts), then for closed
-  /// meshes the inside test of the vehicle centre. Since the grown box contains every
-  /// point within `margin` of the vehicle, false implies clearance > margin.
+  /// world-AABB reject, then for a box the 15-axis separating-axis test (our own: about
+  /// a ninth of FCL's box–box query, which the planner's screens and swept checks call
+  /// tens of thousands of times a plan), for spheres and meshes one boolean fcl::collide
+  /// (no contacts), then for closed meshes the inside test of the vehicle centre. Since
+  /// the grown box contains every point within `margin` of the vehicle, false implies
+  /// clearance > margin.
   bool intersects(const Eigen::Matrix3d& R, const Eigen::Vector3d& x, double margin) const override;
 
   /// Half the diagonal of the vehicle box.

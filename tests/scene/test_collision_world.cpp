@@ -271,6 +271,47 @@ TEST(CollisionWorld, IntersectsConsistentWithClearance) {
   EXPECT_LT(hits, 1900);
 }
 
+// Box obstacles are tested with our own separating-axis test (not FCL's): the same answer
+// as the clearance, also where edges are parallel (axis-aligned and quarter-turned poses,
+// the common case in scenarios, where the nine edge axes degenerate), and across the
+// boundary, to within 1e-9 m of touching.
+TEST(CollisionWorld, BoxOverlapAgreesWithClearanceForParallelEdges) {
+  CollisionWorld w(kVehicle);
+  w.addBox("wall", Vector3d(0.2, 3.0, 1.5), Vector3d(0.5, 0, 0), Matrix3d::Identity());
+  w.addBox("turned", Vector3d(0.4, 0.4, 0.4), Vector3d(-1.0, 0, 0),
+           rot(std::numbers::pi / 2, Vector3d(0, 0, 1)));
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.6, 1.1);
+  const Matrix3d poses[] = {Matrix3d::Identity(), rot(std::numbers::pi / 2, Vector3d(0, 1, 0)),
+                            rot(std::numbers::pi, Vector3d(1, 0, 0)),
+                            rot(1e-13, Vector3d(0, 0, 1))};
+  int hits = 0, checked = 0;
+  for (int i = 0; i < 4000; ++i) {
+    const Matrix3d& R = poses[i % 4];
+    const Vector3d x(u(rng), 0.5 * u(rng), 0.5 * u(rng));
+    for (const double m : {0.0, 0.03}) {
+      const double c = w.clearance(R, x);
+      if (std::abs(c - m) < 1e-9) {
+        continue;  // touching to rounding: either answer is right
+      }
+      ++checked;
+      const bool hit = w.intersects(R, x, m);
+      hits += hit ? 1 : 0;
+      // The grown box holds every point within `margin` of the vehicle and lies within
+      // √3·margin of it (as in IntersectsConsistentWithClearance).
+      if (c < m) {
+        EXPECT_TRUE(hit) << "clearance " << c << " margin " << m;
+      }
+      if (c > std::sqrt(3.0) * m + 1e-9) {
+        EXPECT_FALSE(hit) << "clearance " << c << " margin " << m;
+      }
+    }
+  }
+  EXPECT_GT(checked, 7900);
+  EXPECT_GT(hits, 500);
+  EXPECT_LT(hits, checked - 500);
+}
+
 // ---- meshes ---------------------------------------------------------------------------
 
 TEST(CollisionWorld, MeshClearanceMatchesDenseSurfaceSampling) {
