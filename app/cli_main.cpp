@@ -6,6 +6,7 @@
 #include <cstring>
 #include <exception>
 #include <filesystem>
+#include <mutex>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -364,10 +365,18 @@ int main(int argc, char** argv) {
   const std::string worker = (self.parent_path() / "cubeplan-mesh-import").string();
   if (ec ||
       !cubeplan::scene::useMeshImportWorker(cubeplan::scene::MeshRepository::global(), worker)) {
-    std::fprintf(stderr,
-                 "cubeplan-cli: %s is missing; meshes are imported in this process (a mesh "
-                 "file that crashes the importer then ends this program)\n",
-                 worker.c_str());
+    // Without the worker: in this process, said once, when the first mesh is read.
+    cubeplan::scene::MeshRepository::global().setImporter(
+        [worker](const std::string& path, double scale) {
+          static std::once_flag said;
+          std::call_once(said, [&] {
+            std::fprintf(stderr,
+                         "cubeplan-cli: %s is missing; meshes are imported in this process (a "
+                         "mesh file that crashes the importer then ends this program)\n",
+                         worker.c_str());
+          });
+          return cubeplan::scene::importMesh(path, scale);
+        });
   }
   try {
     if (args[0] == "verify") {
