@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "planner/errors.hpp"
@@ -506,9 +507,13 @@ struct CollisionWorld::Impl {
     }
   }
 
+  // The checks of every query. The valid case (every call of the planner's hot paths)
+  // builds no message string.
   static void checkPose(const Matrix3d& R, const Vector3d& x) {
-    requireRotation(R, "pose.R");
-    requireFiniteVector(x, "pose.x");
+    if (!planner::so3::isRotation(R) || !x.allFinite()) {
+      requireRotation(R, "pose.R");
+      requireFiniteVector(x, "pose.x");
+    }
   }
 
   // Signed clearance to one obstacle (see the header for the cases).
@@ -732,12 +737,15 @@ CollisionWorld::Nearest CollisionWorld::nearestObstacle(const Eigen::Matrix3d& R
 bool CollisionWorld::intersects(const Eigen::Matrix3d& R, const Eigen::Vector3d& x,
                                 double margin) const {
   Impl::checkPose(R, x);
-  planner::requireNonNegative(margin, "margin");
+  if (!(std::isfinite(margin) && margin >= 0.0)) {
+    planner::requireNonNegative(margin, "margin");
+  }
   const Vector3d hg = impl_->half.array() + margin;
   const double rg = hg.norm();
   const AlignedBox3d vbox = rotatedBox(R, x, hg);
-  const fcl::Boxd grown(2.0 * hg);
-  const fcl::Transform3d tf = toFcl(R, x);
+  // FCL's vehicle box and transform, built only when a sphere or mesh needs them.
+  std::optional<fcl::Boxd> grown;
+  std::optional<fcl::Transform3d> tf;
   for (const Obstacle& o : impl_->obstacles) {
     const double reach = o.radius + rg;
     if ((x - o.center).squaredNorm() > reach * reach || !vbox.intersects(o.worldBox)) {
@@ -749,9 +757,13 @@ bool CollisionWorld::intersects(const Eigen::Matrix3d& R, const Eigen::Vector3d&
       }
       continue;
     }
+    if (!grown) {
+      grown.emplace(2.0 * hg);
+      tf = toFcl(R, x);
+    }
     const fcl::CollisionRequestd req;  // boolean: one contact, no contact data
     fcl::CollisionResultd res;
-    fcl::collide(&grown, tf, o.overlapGeometry ? o.overlapGeometry.get() : o.geometry.get(), o.tf,
+    fcl::collide(&*grown, *tf, o.overlapGeometry ? o.overlapGeometry.get() : o.geometry.get(), o.tf,
                  req, res);
     if (res.isCollision()) {
       return true;
