@@ -595,7 +595,8 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
       } else {
         fit = fitEm(data, std::min(s.components, m), fitOptions);
       }
-      next = smooth(withResolution(fit.mixture, resolution), current, s.smoothing, identity);
+      next = smooth(withResolution(fit.mixture, resolution), current,
+                    st.infeasible ? 1.0 : s.smoothing, identity);
     }
     st.klDivergence = klDivergence(current, next);
     st.components = next.components();

@@ -43,7 +43,10 @@
 ///     iteration, where p_0 is the single Gaussian N(μ0, Σ0)); K = 0 → Figueiredo–Jain
 ///     with up to `maxComponents` components;
 ///  6. smooth: θ_j = α θ_fit + (1 − α) θ_{j−1} for every weight, mean and covariance,
-///     α = `smoothing`. Components correspond one to one when K is unchanged and fixed;
+///     α = `smoothing` after an iteration with a feasible elite and α = 1 (no smoothing)
+///     after an infeasible one (step 4's fallback: the elite then seeks feasibility, and
+///     keeping part of p_{j−1} only slows the move toward it). Components correspond one
+///     to one when K is unchanged and fixed;
 ///     otherwise each new component is paired with the previous component of least
 ///     KL(new ‖ previous), and a previous weight shared by several new components is
 ///     split evenly between them;
@@ -63,7 +66,7 @@ struct CrossEntropySettings {
   double eliteFraction = 0.1;  ///< ρ ∈ (0, 1]; the elite has ⌈ρN⌉ samples
   int maxIterations = 20;      ///< ≥ 1
   double klTolerance = 1e-3;   ///< ε ≥ 0: stop when KL(p_{j−1} ‖ p_j) < ε
-  double smoothing = 0.7;      ///< α ∈ (0, 1], weight of the new estimate
+  double smoothing = 0.7;      ///< α ∈ (0, 1], weight of the new estimate (feasible elites)
   int components = 1;          ///< K ≥ 1 fixed, or 0 = adaptive (Figueiredo–Jain)
   int maxComponents = 4;       ///< K_max for the adaptive choice (≥ 1)
   int minElite = 10;           ///< 1 ≤ minElite ≤ ⌈ρN⌉: fewer feasible → fallback

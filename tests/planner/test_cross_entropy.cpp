@@ -557,3 +557,42 @@ TEST(CrossEntropy, EvaluateAllInParallel) {
             }),
             "planner.threads");
 }
+
+// Step 6: an iteration whose elite is the infeasible fallback is not smoothed (p_j is the
+// fit: its mean is the elite's mean), a feasible one is (p_j's mean lies α of the way from
+// p_{j−1}'s mean to the elite's). K = 1, so the fit's mean is exactly the elite's mean.
+TEST(CrossEntropy, NoSmoothingAfterAnInfeasibleIteration) {
+  const VectorXd centre = (VectorXd(2) << 3, -1).finished();
+  CrossEntropySettings s;
+  s.samples = 300;
+  s.maxIterations = 30;
+  s.smoothing = 0.5;
+  s.klTolerance = 0.0;
+  s.threads = 2;
+  VectorXd previousMean = VectorXd::Zero(2);  // μ0
+  int infeasibleSeen = 0, feasibleSeen = 0;
+  CrossEntropyOptimizer ce(s);
+  ce.setObserver([&](const planner::CrossEntropyIteration& it) {
+    VectorXd eliteMean = VectorXd::Zero(2);
+    for (const int i : it.elite) {
+      eliteMean += it.samples[static_cast<std::size_t>(i)];
+    }
+    eliteMean /= static_cast<double>(it.elite.size());
+    const VectorXd mean = it.mixture.mean(0);
+    if (it.statistics.infeasible) {
+      ++infeasibleSeen;
+      EXPECT_LT((mean - eliteMean).norm(), 1e-9) << "iteration " << it.statistics.iteration;
+    } else {
+      ++feasibleSeen;
+      EXPECT_LT((mean - (0.5 * eliteMean + 0.5 * previousMean)).norm(), 1e-9)
+          << "iteration " << it.statistics.iteration;
+    }
+    previousMean = mean;
+  });
+  const planner::CrossEntropyResult r = ce.run(makeProblem(2, 1.0, [&](const VectorXd& z) {
+    return Evaluation{z[0], std::max(0.0, (z - centre).norm() - 0.3)};
+  }));
+  EXPECT_TRUE(r.feasible());
+  EXPECT_GT(infeasibleSeen, 0);
+  EXPECT_GT(feasibleSeen, 0);
+}

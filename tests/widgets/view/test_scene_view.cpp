@@ -100,7 +100,11 @@ const QuickPlan& quickPlan() {
     sp.problem.optimizer.samples = 60;
     sp.problem.optimizer.maxIterations = 2;
     sp.problem.optimizer.minElite = 3;
-    sp.problem.optimizer.seed = 7;
+    // The drawing checks need this short plan's path in front of the servicer from the
+    // default camera (the vehicle visible at 35 % of the playback, a clear point beside
+    // the path): seed 1 routes it so. A change to the optimizer that moves the route of
+    // 2 iterations of 60 samples may need another seed (seeds 2, 3, 6, 7 and 8 go behind).
+    sp.problem.optimizer.seed = 1;
     const planner::PlanningProblem& problem = sp.problem;
     q.plan = planner::plan(problem, [&](const planner::CrossEntropyIteration& it) {
       q.lastIteration =
