@@ -150,15 +150,22 @@ void AttitudePhases::fit(const TrajectoryPoint& first, const TrajectoryPoint& la
   if (!active()) {
     return;
   }
-  out.start.fit(boundary_.start.R, boundary_.start.w, kNoWaypoints, first.state.R, first.state.w,
+  // A singular end of the thrust phase (the thrust axis half a turn from the desired one,
+  // TrajectoryPoint::singular) has no exact attitude, and its sample is infeasible
+  // anyway: the slews then meet the nearest rotation, so that the sample is still scored
+  // (ranked by its violation) instead of stopping the optimization with an exception.
+  auto rotation = [](const Matrix3d& R) { return so3::isRotation(R) ? R : so3::orthonormalize(R); };
+  const Matrix3d firstR = rotation(first.state.R);
+  const Matrix3d lastR = rotation(last.state.R);
+  out.start.fit(boundary_.start.R, boundary_.start.w, kNoWaypoints, firstR, first.state.w,
                 startDuration_);
   // A free goal attitude: where a uniform change of rate from the arrival rate to the goal
   // rate ends (for a rotation about a fixed axis the slew is then exactly that).
-  const Matrix3d goal = goalAttitudeFree_
-                            ? Matrix3d(last.state.R * so3::exp(0.5 * endDuration_ *
-                                                               (last.state.w + boundary_.goalRate)))
-                            : boundary_.goalAttitude;
-  out.end.fit(last.state.R, last.state.w, kNoWaypoints, goal, boundary_.goalRate, endDuration_);
+  const Matrix3d goal =
+      goalAttitudeFree_
+          ? Matrix3d(lastR * so3::exp(0.5 * endDuration_ * (last.state.w + boundary_.goalRate)))
+          : boundary_.goalAttitude;
+  out.end.fit(lastR, last.state.w, kNoWaypoints, goal, boundary_.goalRate, endDuration_);
 }
 
 TrajectoryPoint AttitudePhases::slewPoint(const RotationCurve& curve, double tau, const Vector3d& x,

@@ -8,6 +8,7 @@
 #include <numbers>
 #include <string>
 
+#include "planner/attitude_phases.hpp"
 #include "planner/dynamics.hpp"
 #include "planner/export.hpp"
 #include "planner/planning.hpp"
@@ -151,4 +152,27 @@ TEST(AttitudePhases, SingleAxisSlewsArePartOfThePlanAndItsCost) {
   EXPECT_GT(plan.cost, thrustPhase);
   EXPECT_LT(plan.cost, thrustPhase + 0.05);
   EXPECT_LE(plan.metrics.peakRate, sp.problem.layout.maxRate());
+}
+
+// Found by `bench --study` (placement 6, N = 1000): a sample whose thrust phase ends at a
+// singular point (the thrust axis half a turn from the desired one: its attitude is not a
+// rotation) made the end slew's fit throw "R0: must be a rotation matrix" out of the
+// evaluator, which stopped the whole optimization. The slews now meet the nearest rotation
+// and the sample stays what its singular point makes it: infeasible.
+TEST(AttitudePhases, ASingularThrustPhaseEndIsFittedNotThrown) {
+  const cs::Scenario s = cs::loadBuiltinScenario("reconfiguration-acsz").scenario;
+  const cs::ScenarioProblem sp = cs::makePlanningProblem(s);
+  const cp::PlanningProblem& p = sp.problem;
+  const cp::AttitudePhases phases(p.vehicle, p.environment, p.layout, p.boundary,
+                                  p.goalAttitudeFree, p.generator.controlStep);
+  ASSERT_TRUE(phases.active());
+  cp::TrajectoryPoint first, last;
+  first.state.R = phases.thrustBoundary().start.R;
+  last.state.R = Eigen::Matrix3d::Identity();
+  last.state.R(0, 1) = 0.4;  // what invertFlat returns at w ≈ 0: not orthonormal
+  last.singular = true;
+  cp::PhaseCurves curves;
+  ASSERT_NO_THROW(phases.fit(first, last, curves));
+  const cp::TrajectoryPoint end = phases.endAt(curves, 0.0);
+  EXPECT_TRUE(cp::so3::isRotation(end.state.R));
 }
