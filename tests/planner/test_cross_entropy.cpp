@@ -50,6 +50,15 @@ Evaluation twoWells(const VectorXd& z) {
   return {std::min(a, b), 0.0};
 }
 
+// Feasible set: a disc of radius 0.3 around (3, −1), which N(0, I) almost never hits;
+// cost z0 (the best lies near the disc's left edge).
+const VectorXd kDiscCentre = (VectorXd(2) << 3, -1).finished();
+CrossEntropyProblem discProblem() {
+  return makeProblem(2, 1.0, [](const VectorXd& z) {
+    return Evaluation{z[0], std::max(0.0, (z - kDiscCentre).norm() - 0.3)};
+  });
+}
+
 template <class F>
 std::string fieldOf(F&& f) {
   try {
@@ -266,8 +275,7 @@ TEST(CrossEntropy, ConstrainedOptimumLiesOnTheBoundary) {
 }
 
 TEST(CrossEntropy, InfeasibleStartFallsBackToLeastViolationAndReachesFeasibility) {
-  // Feasible set: a disc of radius 0.3 around (3, −1), which N(0, I) almost never hits.
-  const VectorXd centre = (VectorXd(2) << 3, -1).finished();
+  const VectorXd& centre = kDiscCentre;
   CrossEntropySettings s;
   s.samples = 300;
   s.maxIterations = 50;
@@ -279,9 +287,7 @@ TEST(CrossEntropy, InfeasibleStartFallsBackToLeastViolationAndReachesFeasibility
       firstFeasible = it.statistics.iteration;
     }
   });
-  const planner::CrossEntropyResult r = ce.run(makeProblem(2, 1.0, [&](const VectorXd& z) {
-    return Evaluation{z[0], std::max(0.0, (z - centre).norm() - 0.3)};
-  }));
+  const planner::CrossEntropyResult r = ce.run(discProblem());
   ASSERT_FALSE(r.statistics.empty());
   EXPECT_TRUE(r.statistics.front().infeasible);
   EXPECT_EQ(r.statistics.front().eliteSize, 30);  // filled with the least violation
@@ -562,7 +568,6 @@ TEST(CrossEntropy, EvaluateAllInParallel) {
 // fit: its mean is the elite's mean), a feasible one is (p_j's mean lies α of the way from
 // p_{j−1}'s mean to the elite's). K = 1, so the fit's mean is exactly the elite's mean.
 TEST(CrossEntropy, NoSmoothingAfterAnInfeasibleIteration) {
-  const VectorXd centre = (VectorXd(2) << 3, -1).finished();
   CrossEntropySettings s;
   s.samples = 300;
   s.maxIterations = 30;
@@ -589,9 +594,7 @@ TEST(CrossEntropy, NoSmoothingAfterAnInfeasibleIteration) {
     }
     previousMean = mean;
   });
-  const planner::CrossEntropyResult r = ce.run(makeProblem(2, 1.0, [&](const VectorXd& z) {
-    return Evaluation{z[0], std::max(0.0, (z - centre).norm() - 0.3)};
-  }));
+  const planner::CrossEntropyResult r = ce.run(discProblem());
   EXPECT_TRUE(r.feasible());
   EXPECT_GT(infeasibleSeen, 0);
   EXPECT_GT(feasibleSeen, 0);
