@@ -182,7 +182,9 @@ PlannerPanel::PlannerPanel(QWidget* parent) : QWidget(parent) {
                                "iteration). The arrows step by a factor of 10."));
   smoothing_ = realEditor(new QDoubleSpinBox, "smoothing", 1e-3, 1.0, 3, 0.05, QString(),
                           tr("α: weight of the new estimate when smoothing the sampling "
-                             "distribution, in (0, 1]; 1 = no smoothing."));
+                             "distribution after an iteration with a feasible elite, in "
+                             "(0, 1]; 1 = no smoothing. After an infeasible iteration the "
+                             "new estimate is taken whole."));
   adaptive_ = new QCheckBox(tr("adaptive"));
   adaptive_->setObjectName(QStringLiteral("adaptive"));
   adaptive_->setToolTip(
