@@ -4,7 +4,8 @@
 //
 // Expected rejections are CameraFileError naming the file and field; anything else (a
 // yaml-cpp exception escaping, a crash, a hang) is a bug. yaml-cpp is a system library
-// and not instrumented: coverage guides the fuzzer through our reader only. What is accepted passes validateCamera.
+// and not instrumented: coverage guides the fuzzer through our reader only. What is accepted passes
+// validateCamera.
 #include <cstddef>
 #include <cstdint>
 #include <string>
