@@ -14,23 +14,23 @@ std::string show(double v) {
 }
 }  // namespace
 
-void requireFinite(double value, const std::string& field) {
+void requireFinite(double value, std::string_view field) {
   if (!std::isfinite(value)) {
-    throw InvalidInput(field, "must be a finite number, got " + show(value));
+    throw InvalidInput(std::string(field), "must be a finite number, got " + show(value));
   }
 }
 
-void requirePositive(double value, const std::string& field) {
+void requirePositive(double value, std::string_view field) {
   requireFinite(value, field);
   if (!(value > 0.0)) {
-    throw InvalidInput(field, "must be positive, got " + show(value));
+    throw InvalidInput(std::string(field), "must be positive, got " + show(value));
   }
 }
 
-void requireNonNegative(double value, const std::string& field) {
+void requireNonNegative(double value, std::string_view field) {
   requireFinite(value, field);
   if (value < 0.0) {
-    throw InvalidInput(field, "must not be negative, got " + show(value));
+    throw InvalidInput(std::string(field), "must not be negative, got " + show(value));
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace cubeplan {
 
@@ -61,9 +62,10 @@ class InvalidInput : public Error {
       : Error({}, std::move(field), problem) {}
 };
 
-/// Helpers that throw InvalidInput with a message naming the field.
-void requireFinite(double value, const std::string& field);
-void requirePositive(double value, const std::string& field);
-void requireNonNegative(double value, const std::string& field);
+/// Helpers that throw InvalidInput with a message naming the field. The name is a view:
+/// a valid value costs no string (they run on hot paths, e.g. every collision query).
+void requireFinite(double value, std::string_view field);
+void requirePositive(double value, std::string_view field);
+void requireNonNegative(double value, std::string_view field);
 
 }  // namespace cubeplan::planner

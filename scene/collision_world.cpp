@@ -14,6 +14,7 @@
 #include <limits>
 #include <optional>
 #include <sstream>
+#include <string_view>
 
 #include "planner/errors.hpp"
 #include "planner/so3.hpp"
@@ -458,20 +459,19 @@ struct Obstacle {
   std::size_t triangles = 0;
 };
 
-void requireFiniteVector(const Vector3d& v, const std::string& field) {
+void requireFiniteVector(const Vector3d& v, std::string_view field) {
   if (!v.allFinite()) {
     std::ostringstream s;
     s << "must be finite, got (" << v.transpose() << ")";
-    throw InvalidInput(field, s.str());
+    throw InvalidInput(std::string(field), s.str());
   }
 }
 
-void requireRotation(const Matrix3d& R, const std::string& field) {
-  if (!R.allFinite()) {
-    throw InvalidInput(field, "must be finite");
-  }
-  if (!planner::so3::isRotation(R)) {
-    throw InvalidInput(field, "is not a rotation matrix (RᵀR ≠ I or det < 0)");
+void requireRotation(const Matrix3d& R, std::string_view field) {
+  if (!planner::so3::isRotation(R)) {  // false for a non-finite R too
+    throw InvalidInput(std::string(field), R.allFinite()
+                                               ? "is not a rotation matrix (RᵀR ≠ I or det < 0)"
+                                               : "must be finite");
   }
 }
 
@@ -507,13 +507,9 @@ struct CollisionWorld::Impl {
     }
   }
 
-  // The checks of every query. The valid case (every call of the planner's hot paths)
-  // builds no message string.
   static void checkPose(const Matrix3d& R, const Vector3d& x) {
-    if (!planner::so3::isRotation(R) || !x.allFinite()) {
-      requireRotation(R, "pose.R");
-      requireFiniteVector(x, "pose.x");
-    }
+    requireRotation(R, "pose.R");
+    requireFiniteVector(x, "pose.x");
   }
 
   // Signed clearance to one obstacle (see the header for the cases).
@@ -737,9 +733,7 @@ CollisionWorld::Nearest CollisionWorld::nearestObstacle(const Eigen::Matrix3d& R
 bool CollisionWorld::intersects(const Eigen::Matrix3d& R, const Eigen::Vector3d& x,
                                 double margin) const {
   Impl::checkPose(R, x);
-  if (!(std::isfinite(margin) && margin >= 0.0)) {
-    planner::requireNonNegative(margin, "margin");
-  }
+  planner::requireNonNegative(margin, "margin");
   const Vector3d hg = impl_->half.array() + margin;
   const double rg = hg.norm();
   const AlignedBox3d vbox = rotatedBox(R, x, hg);
