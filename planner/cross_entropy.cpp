@@ -26,6 +26,21 @@ std::string str(int v) {
   return std::to_string(v);
 }
 
+/// planner.threads: 0 (all cores) up to 1024.
+void requireThreadCount(int threads) {
+  if (threads < 0 || threads > 1024) {
+    throw InvalidInput("planner.threads",
+                       "must be between 0 (all cores) and 1024, got " + str(threads));
+  }
+}
+
+/// The workers for `items` pieces of work: `threads` (0 = hardware_concurrency), at least
+/// one and never more than the items.
+int workerCount(int threads, int items) {
+  const int t = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
+  return std::clamp(t, 1, std::max(1, items));
+}
+
 /// Evaluates batches of samples on a fixed set of threads. The calling thread works as
 /// worker 0; workers 1..T−1 sleep on `generation_` between batches. Within a batch the
 /// only shared write is the atomic claim counter `next_`: each sample's result goes to
@@ -267,10 +282,7 @@ bool ranksBefore(const Evaluation& x, const Evaluation& y) {
 std::optional<std::vector<Evaluation>> evaluateAll(
     const std::vector<Eigen::VectorXd>& samples, int threads,
     const std::function<std::unique_ptr<SampleEvaluator>()>& makeEvaluator, std::stop_token stop) {
-  if (threads < 0 || threads > 1024) {
-    throw InvalidInput("planner.threads",
-                       "must be between 0 (all cores) and 1024, got " + str(threads));
-  }
+  requireThreadCount(threads);
   if (!makeEvaluator) {
     throw InvalidInput("problem.make_evaluator", "is not set");
   }
@@ -278,8 +290,7 @@ std::optional<std::vector<Evaluation>> evaluateAll(
   if (samples.empty()) {
     return out;
   }
-  int t = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
-  t = std::clamp(t, 1, static_cast<int>(samples.size()));
+  const int t = workerCount(threads, static_cast<int>(samples.size()));
   std::vector<int> indices(samples.size());
   std::iota(indices.begin(), indices.end(), 0);
   std::vector<unsigned char> done(samples.size(), 0);
@@ -353,10 +364,7 @@ void CrossEntropySettings::validate() const {
     throw InvalidInput("planner.min_elite", "must be between 1 and the elite size ⌈ρN⌉ = " +
                                                 str(elite) + ", got " + str(minElite));
   }
-  if (threads < 0 || threads > 1024) {
-    throw InvalidInput("planner.threads",
-                       "must be between 0 (all cores) and 1024, got " + str(threads));
-  }
+  requireThreadCount(threads);
 }
 
 void CrossEntropyProblem::validate() const {
@@ -398,8 +406,7 @@ CrossEntropyResult CrossEntropyOptimizer::run(const CrossEntropyProblem& problem
   const int N = s.samples;
   const int n = problem.dimension();
   const int eliteTarget = s.eliteSize();
-  int threads = s.threads > 0 ? s.threads : static_cast<int>(std::thread::hardware_concurrency());
-  threads = std::clamp(threads, 1, N);
+  const int threads = workerCount(s.threads, N);
 
   CrossEntropyResult result;
   GaussianMixture current =
