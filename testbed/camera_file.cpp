@@ -8,6 +8,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <sstream>
+#include <string_view>
 
 #include "scene/atomic_file.hpp"
 
@@ -154,14 +155,11 @@ std::vector<double> readMatrix(const YAML::Node& n, const std::string& path,
   if (opencv) {
     // OpenCV writes the tag as "!!opencv-matrix"; yaml-cpp expands "!!" to the YAML
     // tag prefix.
-    const std::string& tag = n.Tag();
-    const std::string suffix = "opencv-matrix";
-    if (tag.size() < suffix.size() ||
-        tag.compare(tag.size() - suffix.size(), suffix.size(), suffix) != 0)
+    if (!n.Tag().ends_with("opencv-matrix"))
       throw CameraFileError(path, field + ": expected an !!opencv-matrix");
     std::string dt;
-    if (!scalarAs(n["dt"], &dt) || dt.empty() ||
-        std::string("ucwsifd").find(dt[0]) == std::string::npos || dt.size() != 1)
+    if (!scalarAs(n["dt"], &dt) || dt.size() != 1 ||
+        std::string_view("ucwsifd").find(dt[0]) == std::string_view::npos)
       throw CameraFileError(path, field + ".dt: expected one of u, c, w, s, i, f, d");
   }
   *rows = intOf(n["rows"], path, field + ".rows");
