@@ -514,7 +514,7 @@ Plan planPlanar(const PlanningProblem& problem, const CrossEntropyOptimizer::Obs
     const double span = (model->goal() - model->start()).head<2>().norm();
     const double sigma =
         problem.positionSpread > 0.0 ? problem.positionSpread : 0.5 * std::max(0.5, span);
-    const double sigmaTheta = 2.0 * problem.attitudeSpread;  // rad (a quaternion part × 2)
+    const double sigmaTheta = problem.attitudeSpread;  // rad
     for (int i = 0; i < m; ++i) {
       diag.segment<3>(3 * i) << sigma * sigma, sigma * sigma, sigmaTheta * sigmaTheta;
     }

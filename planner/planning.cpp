@@ -80,12 +80,12 @@ constexpr std::size_t kScreenCollisionStride = 4;
 
 class WaypointEvaluator final : public SampleEvaluator {
  public:
-  WaypointEvaluator(const PlanningProblem& p, const TrajectoryGenerator& g,
-                    const AttitudePhases& phases)
-      : problem_(p), gen_(g), phases_(phases), scorer_(p) {}
+  WaypointEvaluator(const PlanningProblem& p, const WaypointChart& chart,
+                    const TrajectoryGenerator& g, const AttitudePhases& phases)
+      : problem_(p), chart_(chart), gen_(g), phases_(phases), scorer_(p) {}
 
   Evaluation screen(const Eigen::VectorXd& z) override {
-    decodeWaypoints(z, positions_, attitudes_);
+    chart_.decode(z, positions_, attitudes_);
     gen_.generate(positions_, attitudes_, motion_, traj_, kScreenStride);
     const PlanPieces coarse = pieces(kScreenStride);
     Evaluation e = score(problem_, gen_, coarse, piecewiseMetrics(gen_, coarse), scorer_, false);
@@ -117,7 +117,7 @@ class WaypointEvaluator final : public SampleEvaluator {
   }
 
   Evaluation evaluate(const Eigen::VectorXd& z) override {
-    decodeWaypoints(z, positions_, attitudes_);
+    chart_.decode(z, positions_, attitudes_);
     gen_.generate(positions_, attitudes_, motion_, traj_);
     const PlanPieces pp = pieces();
     const Metrics m = piecewiseMetrics(gen_, pp);
@@ -203,6 +203,7 @@ class WaypointEvaluator final : public SampleEvaluator {
 
  private:
   const PlanningProblem& problem_;
+  const WaypointChart& chart_;
   const TrajectoryGenerator& gen_;
   const AttitudePhases& phases_;
   ConstraintScorer scorer_;
@@ -363,11 +364,11 @@ double restToRestInverse(double s) {
 // the least-squares fit of the position spline (a linear function of them) to the timed
 // path at 16 points per segment, the tightest point weighted 100 times, so the spline
 // passes (almost) through the narrow part where the path does. Attitudes: the path's at
-// the knots when it carries them (fully actuated), else `attitudes` (the straight-line
-// defaults: a single-axis vehicle's attitude follows its thrust).
+// the knots when it carries them (fully actuated), else the chart's references (the
+// straight-line defaults: a single-axis vehicle's attitude follows its thrust).
 Eigen::VectorXd waypointsAlong(const GeometricPath& path, const TrajectoryGenerator& gen,
                                const CollisionQuery& world, bool pathAttitudes, double r,
-                               const std::vector<Matrix3d>& attitudes) {
+                               const WaypointChart& chart) {
   const int m = gen.options().waypoints;
   const double T = gen.options().horizon;
   const BoundaryConditions& b = gen.boundary();
@@ -421,14 +422,14 @@ Eigen::VectorXd waypointsAlong(const GeometricPath& path, const TrajectoryGenera
   target.row(tightRow) *= 100.0;
   const Eigen::MatrixXd w = basis.colPivHouseholderQr().solve(target);  // m × 3
   const Eigen::Matrix3Xd positions = w.transpose();
-  std::vector<Matrix3d> rs = attitudes;
+  std::vector<Matrix3d> rs = chart.references();
   if (pathAttitudes) {
     for (int i = 0; i < m; ++i) {
       pathAt(static_cast<double>(i + 1) / (m + 1));
       rs[static_cast<std::size_t>(i)] = R;
     }
   }
-  return encodeWaypoints(positions, rs);
+  return chart.encode(positions, rs);
 }
 
 }  // namespace
@@ -436,21 +437,12 @@ Eigen::VectorXd waypointsAlong(const GeometricPath& path, const TrajectoryGenera
 IterationPaths iterationPaths(const PlanningProblem& problem,
                               const CrossEntropyIteration& iteration) {
   const BoundaryConditions& b = problem.boundary;
-  // Every waypoint's coordinates start with its position: x_i, q_i (7 each) for the
-  // spline methods, then T when the horizon is free; x_i (3 each) for burn–coast.
-  const int m = problem.generator.waypoints;
-  const Eigen::Index stride =
-      problem.planar || problem.layout.mode() == ActuationMode::Underactuated ? 3 : 7;
   auto polyline = [&](const Eigen::VectorXd& z) {
-    Eigen::Matrix3Xd path(3, m + 2);
+    const Eigen::Matrix3Xd x = samplePositions(problem, z);
+    Eigen::Matrix3Xd path(3, x.cols() + 2);
     path.col(0) = b.start.x;
-    for (int i = 0; i < m; ++i) {
-      path.col(i + 1) = z.segment<3>(stride * i);
-      if (problem.planar) {
-        path(2, i + 1) = b.start.x.z();  // planar samples are (x, y, θ)
-      }
-    }
-    path.col(m + 1) = b.goalPosition;
+    path.middleCols(1, x.cols()) = x;
+    path.col(x.cols() + 1) = b.goalPosition;
     return path;
   };
   IterationPaths out;
@@ -469,29 +461,60 @@ IterationPaths iterationPaths(const PlanningProblem& problem,
   return out;
 }
 
-void decodeWaypoints(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
-                     std::vector<Matrix3d>& attitudes) {
-  const auto m = static_cast<int>(z.size() / 7);
-  positions.resize(3, m);
-  attitudes.resize(m);
+Eigen::Matrix3Xd samplePositions(const PlanningProblem& problem, const Eigen::VectorXd& z) {
+  const int m = problem.generator.waypoints;
+  const Eigen::Index stride =
+      problem.planar || problem.layout.mode() == ActuationMode::Underactuated ? 3 : 6;
+  if (z.size() < stride * m) {
+    throw InvalidInput("sample", "expected " + std::to_string(stride * m) + " coordinates, got " +
+                                     std::to_string(z.size()));
+  }
+  Eigen::Matrix3Xd x(3, m);
   for (int i = 0; i < m; ++i) {
-    positions.col(i) = z.segment<3>(7 * i);
-    const Eigen::Vector4d q = z.segment<4>(7 * i + 3);
-    const double n = q.norm();
-    attitudes[i] =
-        n > 1e-12 ? Eigen::Quaterniond(q[0] / n, q[1] / n, q[2] / n, q[3] / n).toRotationMatrix()
-                  : Matrix3d::Identity();
+    x.col(i) = z.segment<3>(stride * i);
+    if (problem.planar) {
+      x(2, i) = problem.boundary.start.x.z();  // planar samples are (x, y, θ)
+    }
+  }
+  return x;
+}
+
+WaypointChart::WaypointChart(std::vector<Matrix3d> references)
+    : references_(std::move(references)) {
+  for (const Matrix3d& R : references_) {
+    if (!so3::isRotation(R)) {
+      throw InvalidInput("waypoint_chart", "every reference must be a rotation matrix");
+    }
   }
 }
 
-Eigen::VectorXd encodeWaypoints(const Eigen::Matrix3Xd& positions,
-                                const std::vector<Matrix3d>& attitudes) {
-  const auto m = static_cast<int>(positions.cols());
-  Eigen::VectorXd z(7 * m);
+void WaypointChart::decode(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
+                           std::vector<Matrix3d>& attitudes) const {
+  const int m = waypoints();
+  if (z.size() != dimension()) {
+    throw InvalidInput("sample", "expected " + std::to_string(dimension()) + " coordinates, got " +
+                                     std::to_string(z.size()));
+  }
+  positions.resize(3, m);
+  attitudes.resize(static_cast<std::size_t>(m));
   for (int i = 0; i < m; ++i) {
-    z.segment<3>(7 * i) = positions.col(i);
-    const Eigen::Quaterniond q = so3::toQuaternion(attitudes[i]);
-    z.segment<4>(7 * i + 3) << q.w(), q.x(), q.y(), q.z();
+    const auto u = static_cast<std::size_t>(i);
+    positions.col(i) = z.segment<3>(6 * i);
+    attitudes[u] = references_[u] * so3::exp(z.segment<3>(6 * i + 3));
+  }
+}
+
+Eigen::VectorXd WaypointChart::encode(const Eigen::Matrix3Xd& positions,
+                                      const std::vector<Matrix3d>& attitudes) const {
+  const int m = waypoints();
+  if (positions.cols() != m || static_cast<int>(attitudes.size()) != m) {
+    throw InvalidInput("waypoints", "expected " + std::to_string(m) + " positions and attitudes");
+  }
+  Eigen::VectorXd z(dimension());
+  for (int i = 0; i < m; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    z.segment<3>(6 * i) = positions.col(i);
+    z.segment<3>(6 * i + 3) = so3::log(references_[u].transpose() * attitudes[u]);
   }
   return z;
 }
@@ -518,7 +541,7 @@ GaussianMixture detourMixture(const Eigen::VectorXd& line, const Eigen::MatrixXd
   a.cwiseAbs().minCoeff(&k);
   const Vector3d e1 = (Vector3d::Unit(k) - a[k] * a).normalized();
   const Vector3d e2 = a.cross(e1);
-  const int m = static_cast<int>(line.size() / 7);
+  const int m = static_cast<int>(line.size() / 6);
   std::vector<Eigen::VectorXd> bends;
   Eigen::VectorXd z = line;
   for (const double h : {0.5 * sigma, sigma, 1.5 * sigma}) {
@@ -527,7 +550,7 @@ GaussianMixture detourMixture(const Eigen::VectorXd& line, const Eigen::MatrixXd
       const Vector3d u = std::cos(phi) * e1 + std::sin(phi) * e2;
       for (int i = 0; i < m; ++i) {
         const double f = static_cast<double>(i + 1) / static_cast<double>(m + 1);
-        z.segment<3>(7 * i) = line.segment<3>(7 * i) + h * std::sin(std::numbers::pi * f) * u;
+        z.segment<3>(6 * i) = line.segment<3>(6 * i) + h * std::sin(std::numbers::pi * f) * u;
       }
       bends.push_back(z);
     }
@@ -582,37 +605,25 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
   Eigen::Matrix3Xd positions;
   std::vector<Matrix3d> attitudes;
   gen->straightLineWaypoints(positions, attitudes);
+  const WaypointChart chart(attitudes);  // p_0's mean at δ = 0
   CrossEntropyProblem ce;
-  ce.initialMean = encodeWaypoints(positions, attitudes);
+  ce.initialMean = chart.encode(positions, attitudes);
   const int m = problem.generator.waypoints;
   const double span = (thrustBoundary.goalPosition - thrustBoundary.start.x).norm();
   const double sigma =
       problem.positionSpread > 0.0 ? problem.positionSpread : 0.5 * std::max(0.5, span);
-  Eigen::VectorXd diag(7 * m);
+  Eigen::VectorXd diag(chart.dimension());
   for (int i = 0; i < m; ++i) {
-    diag.segment<3>(7 * i).setConstant(sigma * sigma);
-    diag.segment<4>(7 * i + 3).setConstant(problem.attitudeSpread * problem.attitudeSpread);
+    diag.segment<3>(6 * i).setConstant(sigma * sigma);
+    diag.segment<3>(6 * i + 3).setConstant(problem.attitudeSpread * problem.attitudeSpread);
   }
   ce.initialCovariance = diag.asDiagonal();
-  ce.project = [m](Eigen::VectorXd& z, const Eigen::VectorXd& mean) {
-    for (int i = 0; i < m; ++i) {
-      auto q = z.segment<4>(7 * i + 3);
-      const double n = q.norm();
-      if (n < 1e-9) {
-        q = mean.segment<4>(7 * i + 3).normalized();
-      } else {
-        q /= n;
-      }
-      if (q.dot(mean.segment<4>(7 * i + 3)) < 0.0) {
-        q = -q;  // q and −q are one rotation: stay on the mean's hemisphere
-      }
-    }
-  };
   const PlanningProblem* pp = &problem;
   const AttitudePhases* ph = phases.get();
-  auto evaluatorsFor = [pp, ph](const TrajectoryGenerator* g) {
-    return [pp, g, ph]() -> std::unique_ptr<SampleEvaluator> {
-      return std::make_unique<WaypointEvaluator>(*pp, *g, *ph);
+  const WaypointChart* ch = &chart;
+  auto evaluatorsFor = [pp, ch, ph](const TrajectoryGenerator* g) {
+    return [pp, ch, g, ph]() -> std::unique_ptr<SampleEvaluator> {
+      return std::make_unique<WaypointEvaluator>(*pp, *ch, *g, *ph);
     };
   };
   // Detour components of p_0 (docs/engine.md, Planning), unless RRT* seeding makes its own.
@@ -645,8 +656,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
           planGeometricPath(*problem.collision, thrustBoundary.start.R, thrustBoundary.start.x,
                             boundary.goalAttitude, thrustBoundary.goalPosition, o, stop);
       if (path) {
-        means.push_back(
-            waypointsAlong(*path, *gen, *problem.collision, pathAttitudes, r, attitudes));
+        means.push_back(waypointsAlong(*path, *gen, *problem.collision, pathAttitudes, r, chart));
         covariances.push_back(ce.initialCovariance * kSeedCovarianceScale);
         ++out.seedPaths;
       }
@@ -684,7 +694,7 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     Evaluation best;  // of bestZ over grid.at(bestIndex)
     long bestIndex = index;
     TrajectoryGenerator searchModel = *gen;  // moved along T by the line searches
-    WaypointEvaluator search(problem, searchModel, *phases);
+    WaypointEvaluator search(problem, chart, searchModel, *phases);
     if (stop.stop_requested()) {
       out.optimizerStatus = CrossEntropyStatus::Cancelled;
     }
@@ -783,8 +793,8 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
                      : PlanStatus::NoFeasiblePlan;
     return out;
   }
-  decodeWaypoints(bestZ, out.waypoints, out.waypointAttitudes);
-  WaypointEvaluator realised(problem, *gen, *phases);
+  chart.decode(bestZ, out.waypoints, out.waypointAttitudes);
+  WaypointEvaluator realised(problem, chart, *gen, *phases);
   const Evaluation e = realised.evaluate(bestZ);
   out.motion = realised.motion();
   const PlanPieces pieces = realised.pieces();

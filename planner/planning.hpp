@@ -7,18 +7,45 @@
 #include "planner/cross_entropy.hpp"
 #include "planner/problem.hpp"
 
-/// Planning (§V): cross-entropy optimisation of the waypoints z = (x_i, q_i), i = 1..m,
-/// z ∈ R^{7m}, each sample mapped to exact controls by the trajectory generator and
-/// scored by its cost; samples that violate a constraint are discarded by the optimizer.
-/// A free horizon T is optimised in alternation with the waypoints (see plan()).
-/// The problem and result types are in problem.hpp.
+/// Planning (§V): cross-entropy optimisation of the waypoints, each sample z (see
+/// WaypointChart) mapped to exact controls by the trajectory generator and scored by its
+/// cost; samples that violate a constraint are discarded by the optimizer. A free horizon
+/// T is optimised in alternation with the waypoints (see plan()). The problem and result
+/// types are in problem.hpp.
 namespace cubeplan::planner {
 
-/// Decodes z into waypoint positions and rotations (quaternions normalised).
-void decodeWaypoints(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
-                     std::vector<Eigen::Matrix3d>& attitudes);
-Eigen::VectorXd encodeWaypoints(const Eigen::Matrix3Xd& positions,
-                                const std::vector<Eigen::Matrix3d>& attitudes);
+/// The optimizer's coordinates of the spline methods' waypoints: z = (x_i, δ_i), i = 1..m,
+/// z ∈ R^{6m}. δ_i ∈ R³ is waypoint i's attitude in the tangent space of SO(3) at a
+/// reference attitude R̄_i: R_i = R̄_i exp(δ_i) (Plus) and δ_i = log(R̄_iᵀ R_i) (Minus).
+/// Every z is a set of rotations, so samples need no repair (no normalisation, no
+/// hemisphere). plan() takes the straight line's attitudes as the references: p_0 is
+/// centred at δ = 0, as far as it can be from the chart's cut locus |δ| = π.
+/// Immutable; safe to share between threads.
+class WaypointChart {
+ public:
+  /// Throws InvalidInput naming "waypoint_chart" when a reference is not a rotation.
+  explicit WaypointChart(std::vector<Eigen::Matrix3d> references);
+
+  int waypoints() const { return static_cast<int>(references_.size()); }
+  int dimension() const { return 6 * waypoints(); }
+  const std::vector<Eigen::Matrix3d>& references() const { return references_; }
+
+  /// z (of dimension()) to positions (3 × m) and rotations (m).
+  void decode(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions,
+              std::vector<Eigen::Matrix3d>& attitudes) const;
+  /// The inverse of decode() (attitudes within π of their references; at π, one of the
+  /// two tangent vectors).
+  Eigen::VectorXd encode(const Eigen::Matrix3Xd& positions,
+                         const std::vector<Eigen::Matrix3d>& attitudes) const;
+
+ private:
+  std::vector<Eigen::Matrix3d> references_;
+};
+
+/// The waypoint positions (3 × m) of a sample z of plan(problem, …)'s optimizer, whatever
+/// the method: the first three of each waypoint's coordinates (6 for the spline methods,
+/// 3 for burn–coast, (x, y, θ) on the air table with z at the start's height).
+Eigen::Matrix3Xd samplePositions(const PlanningProblem& problem, const Eigen::VectorXd& z);
 
 /// One optimizer iteration as geometry, copied out of the observer call (safe to keep and
 /// to hand to another thread): each sample's path as the polyline start → waypoints →

@@ -92,7 +92,9 @@ struct PlanningProblem {
   /// half the larger of 0.5 m and the start–goal distance, so that the ±2σ region covers
   /// the workspace between and around them.
   double positionSpread = 0.0;
-  double attitudeSpread = 0.3;  ///< of each quaternion component
+  /// Standard deviation of the initial distribution of each waypoint attitude's tangent
+  /// coordinates δ (WaypointChart; θ on the air table), rad per axis.
+  double attitudeSpread = 0.6;
   /// Air table: plan in the plane z = start z with pose (x, y, θ) (planner/planar.hpp);
   /// any layout that controls τ_z, f_x, f_y in both senses.
   bool planar = false;

@@ -4,10 +4,12 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <random>
 
 #include "planner/constraints.hpp"
 #include "planner/errors.hpp"
 #include "planner/planning.hpp"
+#include "planner/so3.hpp"
 #include "planner/verification.hpp"
 
 namespace cp = cubeplan::planner;
@@ -70,6 +72,44 @@ cp::PlanningProblem reconfiguration(const cp::ThrusterLayout& layout) {
 }
 
 }  // namespace
+
+TEST(WaypointChart, TangentCoordinatesRoundTripAndEveryVectorIsARotation) {
+  // z = (x_i, δ_i) with R_i = R̄_i exp(δ_i): decode(encode(R)) = R for attitudes within π
+  // of their references, and any δ (also beyond π, as a Gaussian may draw) decodes to a
+  // rotation: samples need no repair.
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n01;
+  auto randomVector = [&] { return Eigen::Vector3d(n01(rng), n01(rng), n01(rng)); };
+  std::vector<Eigen::Matrix3d> refs, attitudes;
+  Eigen::Matrix3Xd x(3, 4);
+  for (int i = 0; i < 4; ++i) {
+    refs.push_back(cp::so3::exp(randomVector()));
+    Eigen::Vector3d d = randomVector();
+    d *= 2.5 * (i + 1) / 4.0 / d.norm();  // up to 2.5 rad from the reference
+    attitudes.push_back(refs.back() * cp::so3::exp(d));
+    x.col(i) = randomVector();
+  }
+  const cp::WaypointChart chart(refs);
+  EXPECT_EQ(chart.dimension(), 24);
+  const Eigen::VectorXd z = chart.encode(x, attitudes);
+  Eigen::Matrix3Xd x2;
+  std::vector<Eigen::Matrix3d> back;
+  chart.decode(z, x2, back);
+  EXPECT_EQ(x2, x);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_LT(cp::so3::angleBetween(back[static_cast<std::size_t>(i)],
+                                    attitudes[static_cast<std::size_t>(i)]),
+              1e-12);
+  }
+  const Eigen::VectorXd zero = chart.encode(x, refs);
+  EXPECT_LT(zero.segment<3>(9).norm(), 1e-12);  // the references are δ = 0
+  Eigen::VectorXd wild = z;
+  wild.segment<3>(3) = Eigen::Vector3d(4.0, -7.0, 2.0);  // |δ| > 2π
+  chart.decode(wild, x2, back);
+  EXPECT_TRUE(cp::so3::isRotation(back[0]));
+  EXPECT_THROW(chart.decode(Eigen::VectorXd::Zero(28), x2, back), cp::InvalidInput);
+  EXPECT_THROW(cp::WaypointChart({2.0 * Eigen::Matrix3d::Identity()}), cp::InvalidInput);
+}
 
 TEST(Planning, AcsPlusZGoesAroundTheObstacleAndTheControlsExecuteOpenLoop) {
   const cp::PlanningProblem p = reconfiguration(cp::ThrusterLayout::acsPlusZ());
@@ -359,22 +399,22 @@ TEST(PlanningFreeHorizon, TheHorizonStaysInRangeOnTheStepGrid) {
 
 TEST(PlanningFreeHorizon, IterationsContinueAcrossTheStages) {
   // The observer and plan.iterations see one run: iterations numbered 0, 1, 2, … within
-  // the iteration limit, time and best cost so far monotone, samples of 7m coordinates
-  // that iterationPaths turns into polylines.
+  // the iteration limit, time and best cost so far monotone, samples of 6m coordinates
+  // (WaypointChart) that iterationPaths turns into polylines.
   const cp::PlanningProblem p = freeHorizon(100.0);
   const int m = p.generator.waypoints;
   std::vector<cp::CrossEntropyStatistics> seen;
   const cp::Plan plan = cp::plan(p, [&](const cp::CrossEntropyIteration& it) {
     seen.push_back(it.statistics);
     ASSERT_EQ(it.samples.size(), static_cast<std::size_t>(p.optimizer.samples));
-    EXPECT_EQ(it.samples[0].size(), 7 * m);
+    EXPECT_EQ(it.samples[0].size(), 6 * m);
     if (it.statistics.bestCost < std::numeric_limits<double>::infinity()) {
       EXPECT_EQ(it.best.cost, it.statistics.bestCost);
     }
     const cp::IterationPaths paths = cp::iterationPaths(p, it);
     ASSERT_EQ(paths.samples.size(), it.samples.size());
     for (int i = 0; i < m; ++i)
-      EXPECT_EQ(paths.samples[0].col(i + 1), it.samples[0].segment<3>(7 * i));
+      EXPECT_EQ(paths.samples[0].col(i + 1), it.samples[0].segment<3>(6 * i));
   });
   ASSERT_EQ(plan.status, cp::PlanStatus::Planned);
   ASSERT_EQ(seen.size(), plan.iterations.size());

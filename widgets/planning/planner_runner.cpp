@@ -8,6 +8,8 @@
 
 #include "planner/errors.hpp"
 #include "planner/inversion.hpp"
+#include "planner/planning.hpp"
+#include "planner/spline.hpp"
 #include "scene/mesh.hpp"
 #include "scene/problem.hpp"
 
@@ -38,19 +40,17 @@ void drawAsTrajectories(const planner::PlanningProblem& problem, planner::Iterat
   }
   const planner::TrajectoryGenerator gen(problem.vehicle, problem.environment, problem.layout,
                                          boundary, problem.generator);
-  planner::Motion motion;
-  Eigen::Matrix3Xd positions;
-  std::vector<Eigen::Matrix3d> attitudes;
   const double T = problem.generator.horizon;
+  const planner::PositionSplineModel model(
+      problem.generator.waypoints, T,
+      gen.flat() ? planner::Continuity::C3 : planner::Continuity::C2);
+  planner::PositionCurve curve;
   auto trajectory = [&](const Eigen::VectorXd& z, Eigen::Matrix3Xd& out) {
-    planner::decodeWaypoints(z, positions, attitudes);
-    if (positions.cols() != problem.generator.waypoints) {
-      return;
-    }
-    gen.fit(positions, attitudes, motion, planner::Branch::Positive);
+    model.fit(boundary.start.x, boundary.start.v, planner::samplePositions(problem, z),
+              boundary.goalPosition, boundary.goalVelocity, curve);
     out.resize(3, points);
     for (int k = 0; k < points; ++k) {
-      out.col(k) = motion.position().eval(T * k / (points - 1));
+      out.col(k) = curve.eval(T * k / (points - 1));
     }
   };
   try {
