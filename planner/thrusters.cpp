@@ -1,5 +1,6 @@
 #include "planner/thrusters.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
@@ -152,6 +153,17 @@ void ThrusterLayout::analyse() {
     }
   }
   pinv_ = (svd.matrixV() * sInv.asDiagonal() * svd.matrixU().transpose()).topLeftCorner(n, 6);
+  // The wrenches B cannot produce: an orthonormal basis of range(B)⊥, the eigenvectors of
+  // I − B B⁺ (a projector: eigenvalues 0 and 1) of eigenvalue 1. The fast path's
+  // residual ‖B B⁺ w − w‖ is ‖Nᵀ w‖.
+  const Eigen::Matrix<double, 6, 6> complement =
+      Eigen::Matrix<double, 6, 6>::Identity() - B_ * pinv_;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(
+      0.5 * (complement + complement.transpose()));
+  leftNull_.resize(6, 6 - rank_);
+  for (int k = 0; k < 6 - rank_; ++k) {
+    leftNull_.col(k) = eig.eigenvectors().col(5 - k);  // ascending: the ones come last
+  }
 
   // The cone {B u | thrusters ≥ 0, ACS free}: which of ±e_k does it contain?
   Eigen::VectorXd coneLower = Eigen::VectorXd::Zero(n);
@@ -432,7 +444,9 @@ bool ThrusterLayout::allocateInto(const WrenchVector& wrench, Eigen::Ref<Eigen::
   const double tolerance = kAllocationTolerance * (1.0 + wrench.norm());
   const auto nT = static_cast<Eigen::Index>(thrusters_.size());
   const Eigen::Index n = B_.cols();
-  u.noalias() = pinv_ * wrench;
+  for (Eigen::Index i = 0; i < n; ++i) {  // u = B⁺ w as fixed-size dot products
+    u[i] = pinv_.row(i).dot(wrench);
+  }
   if (hasN0_) {
     double c = 0.0;
     for (Eigen::Index i = 0; i < nT; ++i) {
@@ -457,8 +471,14 @@ bool ThrusterLayout::allocateInto(const WrenchVector& wrench, Eigen::Ref<Eigen::
       break;
     }
   }
-  // With rank 6, B B⁺ = I: the fast path reproduces every wrench up to rounding.
-  const double fastResidual = rank_ == 6 ? 0.0 : (B_ * u - wrench).norm();
+  // B u = B B⁺ w (the shifts along n0 and between opposite columns leave B u as it is),
+  // so the residual is w's part outside range(B); with rank 6 it is zero.
+  double fastResidual = 0.0;
+  for (Eigen::Index k = 0; k < leftNull_.cols(); ++k) {  // fixed-size dot products
+    const double c = leftNull_.col(k).dot(wrench);
+    fastResidual += c * c;
+  }
+  fastResidual = std::sqrt(fastResidual);
   if (inBounds && fastResidual <= tolerance) {
     if (residualOut != nullptr) {
       *residualOut = fastResidual;
