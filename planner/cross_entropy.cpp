@@ -295,7 +295,16 @@ std::optional<std::vector<Evaluation>> evaluateAll(
   std::iota(indices.begin(), indices.end(), 0);
   std::vector<unsigned char> done(samples.size(), 0);
   EvaluationPool pool(t, makeEvaluator);
-  if (!pool.evaluate(samples, indices, false, out, done, std::move(stop))) {
+  if (!pool.evaluate(samples, indices, true, out, done, stop)) {
+    return std::nullopt;
+  }
+  indices.clear();
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (out[i].provisional) {
+      indices.push_back(static_cast<int>(i));
+    }
+  }
+  if (!indices.empty() && !pool.evaluate(samples, indices, false, out, done, std::move(stop))) {
     return std::nullopt;
   }
   return out;

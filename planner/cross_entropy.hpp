@@ -129,8 +129,11 @@ class SampleEvaluator {
 std::function<std::unique_ptr<SampleEvaluator>()> evaluatorFromFunction(
     std::function<Evaluation(const Eigen::VectorXd&)> f);
 
-/// Evaluates every sample with SampleEvaluator::evaluate() on `threads` workers (0 = all
-/// cores; never more than there are samples), each with its own evaluator from
+/// Evaluates every sample on `threads` workers (0 = all cores; never more than there are
+/// samples): SampleEvaluator::screen() first, then evaluate() for the samples the screen
+/// left provisional, so every result is final (feasible and the cost of a feasible sample
+/// as evaluate() gives them; an infeasible sample's violation may be the screen's
+/// estimate). Each worker has its own evaluator from
 /// `makeEvaluator`, the calling thread among them, as the optimizer does (the same
 /// rules for the evaluators). result[i] belongs to samples[i], whatever the thread count.
 /// Returns std::nullopt when `stop` was requested before every sample was evaluated; an

@@ -520,7 +520,8 @@ Eigen::VectorXd WaypointChart::encode(const Eigen::Matrix3Xd& positions,
 }
 
 // Detour components of p_0 (docs/engine.md, Planning): bends of the straight line (the
-// broad Gaussian's mean μ0) around it, ranked by one evaluation each before the first
+// broad Gaussian's mean μ0) around it, ranked by evaluateAll (a screen, then a full
+// evaluation of each bend the screen leaves provisional) before the first
 // iteration (in parallel on the optimizer's thread count; the ranking does not depend on
 // it). A bend moves the interior waypoints by h·sin(π f) along a direction u
 // perpendicular to the start–goal line (f ∈ (0, 1) the waypoint's place along it):

@@ -525,6 +525,50 @@ TEST(CrossEntropy, ScreenedSamplesAreEvaluatedInCostOrderOnlyUntilTheEliteIsFull
   EXPECT_GE(oneCalls.load(), 8 * 20);
 }
 
+// evaluateAll screens every sample and fully evaluates only those the screen left
+// provisional: results are final (none provisional), the screen's verdict stands for the
+// samples it rejected, and evaluate() is not called for them.
+TEST(CrossEntropy, EvaluateAllScreensFirst) {
+  class Screening final : public planner::SampleEvaluator {
+   public:
+    explicit Screening(std::atomic<int>* full) : full_(full) {}
+    Evaluation screen(const VectorXd& z) override {
+      Evaluation e{z[0], z[0] < 1.0 ? 0.0 : z[0]};  // infeasible from 1 on
+      e.provisional = e.violation <= 0.0;
+      return e;
+    }
+    Evaluation evaluate(const VectorXd& z) override {
+      ++*full_;
+      return {2.0 * z[0], 0.0};
+    }
+
+   private:
+    std::atomic<int>* full_;
+  };
+  std::vector<VectorXd> samples;
+  for (int i = 0; i < 20; ++i) {
+    samples.push_back(VectorXd::Constant(1, 0.1 * i));
+  }
+  for (const int threads : {1, 2}) {
+    std::atomic<int> full{0};
+    const auto values = planner::evaluateAll(samples, threads, [&]() {
+      return std::unique_ptr<planner::SampleEvaluator>(new Screening(&full));
+    });
+    ASSERT_TRUE(values.has_value());
+    EXPECT_EQ(full.load(), 10);  // samples 0.0 … 0.9
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const Evaluation& e = (*values)[i];
+      EXPECT_FALSE(e.provisional) << "sample " << i;
+      if (i < 10) {
+        EXPECT_TRUE(e.feasible());
+        EXPECT_DOUBLE_EQ(e.cost, 0.2 * static_cast<double>(i));  // evaluate()'s cost
+      } else {
+        EXPECT_DOUBLE_EQ(e.violation, 0.1 * static_cast<double>(i));  // the screen's
+      }
+    }
+  }
+}
+
 // evaluateAll (used to rank candidate means of p_0 before a run): every sample's own
 // evaluation in sample order whatever the thread count, one evaluator per worker, nullopt
 // on a stop requested before the end, an evaluator's exception rethrown.
