@@ -115,6 +115,16 @@ Eigen::Vector3d Environment::force(const Eigen::Vector3d& x, const Eigen::Vector
 
 void Environment::forceDerivatives(const Eigen::Vector3d* x, double mass,
                                    Eigen::Vector3d out[3]) const {
+  if (model == Model::Hcw) {  // linear in (x, ẋ): the same map on each pair of derivatives
+    const double w = orbitRate, mw = mass * w, mw2 = mw * w;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d& p = x[k];
+      const Eigen::Vector3d& v = x[k + 1];
+      out[k] =
+          Eigen::Vector3d(2.0 * mw * v.z(), -mw2 * p.y(), -2.0 * mw * v.x() + 3.0 * mw2 * p.z());
+    }
+    return;
+  }
   if (model != Model::Polyhedron) {
     out[0] = force(x[0], x[1], mass);
     out[1] = forceDerivative(x[1], x[2], mass);
