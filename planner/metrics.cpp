@@ -21,18 +21,24 @@ Metrics computeMetrics(const TrajectoryGenerator& generator, const SampledTrajec
     return out;
   }
   out.duration = traj.points.back().t - traj.points.front().t;
+  // The previous sample's norms and thrust sum, for the trapezoidal rule.
+  double forcePrev = 0.0, torquePrev = 0.0, thrustPrev = 0.0;
   for (int k = 0; k < n; ++k) {
     const TrajectoryPoint& p = traj.points[k];
     const double thrustSum = traj.commands.col(k).head(nThr).sum();
+    const double force = p.wrench.force.norm(), torque = p.wrench.torque.norm();
     if (k > 0) {
-      const TrajectoryPoint& q = traj.points[k - 1];
-      const double dt = p.t - q.t;
-      out.deltaV += 0.5 * dt * (p.wrench.force.norm() + q.wrench.force.norm()) / mass;
-      out.angularMomentumChange += 0.5 * dt * (p.wrench.torque.norm() + q.wrench.torque.norm());
-      out.fuel += 0.5 * dt * (thrustSum + traj.commands.col(k - 1).head(nThr).sum());
+      const double dt = p.t - traj.points[k - 1].t;
+      out.deltaV += 0.5 * dt * (force + forcePrev) / mass;
+      out.angularMomentumChange += 0.5 * dt * (torque + torquePrev);
+      out.fuel += 0.5 * dt * (thrustSum + thrustPrev);
     }
+    forcePrev = force;
+    torquePrev = torque;
+    thrustPrev = thrustSum;
+    const double rate = p.state.w.norm();
     out.peakTorque = std::max(out.peakTorque, p.wrench.torque.cwiseAbs().maxCoeff());
-    out.peakRate = std::max(out.peakRate, p.state.w.norm());
+    out.peakRate = std::max(out.peakRate, rate);
     out.peakSpeed = std::max(out.peakSpeed, p.state.v.norm());
     bool thrustBad = false;
     for (int i = 0; i < nThr; ++i) {
@@ -48,7 +54,7 @@ Metrics computeMetrics(const TrajectoryGenerator& generator, const SampledTrajec
         traj.commands.col(k).tail(3).cwiseAbs().maxCoeff() > maxTorque * (1.0 + tol)) {
       ++out.torqueViolations;
     }
-    if (p.state.w.norm() > maxRate * (1.0 + tol)) {
+    if (rate > maxRate * (1.0 + tol)) {
       ++out.rateViolations;
     }
     out.allocationFailures += traj.allocationOk[k] ? 0 : 1;

@@ -183,9 +183,11 @@ class WaypointEvaluator final : public SampleEvaluator {
             }
             return v;
           };
+          double previous = traj.points.empty() ? 0.0 : integrand(0);
           for (std::size_t k = 1; k < traj.points.size(); ++k) {
-            sum += 0.5 * (traj.points[k].t - traj.points[k - 1].t) *
-                   (integrand(static_cast<int>(k)) + integrand(static_cast<int>(k) - 1));
+            const double current = integrand(static_cast<int>(k));
+            sum += 0.5 * (traj.points[k].t - traj.points[k - 1].t) * (current + previous);
+            previous = current;
           }
         }
         e.cost = sum;
