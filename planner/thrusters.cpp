@@ -152,12 +152,14 @@ void ThrusterLayout::analyse() {
       ++rank_;
     }
   }
-  pinv_ = (svd.matrixV() * sInv.asDiagonal() * svd.matrixU().transpose()).topLeftCorner(n, 6);
+  const Eigen::MatrixXd pinv =
+      (svd.matrixV() * sInv.asDiagonal() * svd.matrixU().transpose()).topLeftCorner(n, 6);
+  pinvT_ = pinv.transpose();
   // The wrenches B cannot produce: an orthonormal basis of range(B)⊥, the eigenvectors of
   // I − B B⁺ (a projector: eigenvalues 0 and 1) of eigenvalue 1. The fast path's
   // residual ‖B B⁺ w − w‖ is ‖Nᵀ w‖.
   const Eigen::Matrix<double, 6, 6> complement =
-      Eigen::Matrix<double, 6, 6>::Identity() - B_ * pinv_;
+      Eigen::Matrix<double, 6, 6>::Identity() - B_ * pinv;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(
       0.5 * (complement + complement.transpose()));
   leftNull_.resize(6, 6 - rank_);
@@ -445,7 +447,7 @@ bool ThrusterLayout::allocateInto(const WrenchVector& wrench, Eigen::Ref<Eigen::
   const auto nT = static_cast<Eigen::Index>(thrusters_.size());
   const Eigen::Index n = B_.cols();
   for (Eigen::Index i = 0; i < n; ++i) {  // u = B⁺ w as fixed-size dot products
-    u[i] = pinv_.row(i).dot(wrench);
+    u[i] = pinvT_.col(i).dot(wrench);
   }
   if (hasN0_) {
     double c = 0.0;

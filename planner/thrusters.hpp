@@ -197,7 +197,7 @@ class ThrusterLayout {
   Eigen::Matrix<double, 6, Eigen::Dynamic> B_;
   Eigen::VectorXd lower_;
   Eigen::VectorXd upper_;
-  Eigen::Matrix<double, Eigen::Dynamic, 6> pinv_;
+  Eigen::Matrix<double, 6, Eigen::Dynamic> pinvT_;     // B⁺ transposed: row i of B⁺ contiguous
   Eigen::Matrix<double, 6, Eigen::Dynamic> leftNull_;  // orthonormal basis of range(B)⊥
   Eigen::VectorXd n0_;
   bool hasN0_ = false;
