@@ -89,12 +89,15 @@ class WaypointEvaluator final : public SampleEvaluator {
     gen_.generate(positions_, attitudes_, motion_, traj_, kScreenStride);
     const PlanPieces coarse = pieces(kScreenStride);
     Evaluation e = score(problem_, gen_, coarse, piecewiseMetrics(gen_, coarse), scorer_, false);
-    if (e.violation > 0.0) {
-      return e;
-    }
     // A screened pose closer than the clearance to an obstacle (the exact boolean query,
     // not grown by any sweep) is a collision of the full plan too: infeasible without the
-    // full evaluation, with the fraction of screened poses in contact as its estimate.
+    // full evaluation, with the fraction of screened poses in contact plus 1 as its
+    // estimate. Queried also when another bound is broken, so that among infeasible
+    // samples a colliding one ranks after one that only breaks a bound: the optimizer's
+    // fallback then leads away from the obstacles, not through them (count-only bounds
+    // such as the allocation tie at a fraction of the points, and the cheaper path
+    // through an obstacle used to win the tie; seeds 1–100 of the real-time setting:
+    // 1 run without a plan instead of 4).
     if (problem_.collision) {
       const double clearance = problem_.constraints.clearance;
       int hits = 0, tested = 0;
@@ -108,9 +111,12 @@ class WaypointEvaluator final : public SampleEvaluator {
         }
       }
       if (hits > 0) {
-        e.violation = hits / static_cast<double>(tested) + 1.0;
+        e.violation += hits / static_cast<double>(tested) + 1.0;
         return e;
       }
+    }
+    if (e.violation > 0.0) {
+      return e;
     }
     e.provisional = true;
     return e;

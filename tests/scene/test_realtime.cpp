@@ -1,10 +1,10 @@
 // The real-time setting (N = 250, 10 iterations, as `cubeplan-cli bench` runs it) on the
 // default scenario: plans on (almost) every seed, and a median cost that the detour
 // components of p_0 and the carried elite bring well below what the plain optimizer
-// reached (docs/engine.md, Planning: median 0.413 over seeds 1–6 before, about 0.2 with
+// reached (docs/engine.md, Planning: median 0.413 over seeds 1–6 before, about 0.19 with
 // them; the converged N = 1000, 50 iterations is about 0.11). Ten iterations of 250
-// samples end without a feasible plan on a few seeds in a hundred (measured: 4 of seeds
-// 1–100, seed 4 among them; 3 with the former quaternion coordinates), so the test
+// samples can end without a feasible plan (measured over seeds 1–100: 1 run; 4 before
+// the screen counted collisions of samples that also break another bound), so the test
 // allows one failure in twelve and asserts the bounds on every plan found.
 #include <gtest/gtest.h>
 
@@ -43,5 +43,5 @@ TEST(RealTime, TheReconfigurationPlansOnAlmostEverySeedNearTheMeasuredMedian) {
                             : 0.5 * (costs[costs.size() / 2 - 1] + costs[costs.size() / 2]);
   // Deterministic for the seeds (whatever the thread count): the bound only guards against
   // a change that loses the improvement, with room for a small drift.
-  EXPECT_LT(median, 0.25);
+  EXPECT_LT(median, 0.22);  // measured 0.190
 }

@@ -102,9 +102,10 @@ const QuickPlan& quickPlan() {
     sp.problem.optimizer.minElite = 3;
     // The drawing checks need this short plan's path in front of the servicer from the
     // default camera (the vehicle visible at 35 % of the playback, a clear point beside
-    // the path): seed 1 routes it so. A change to the optimizer that moves the route of
-    // 2 iterations of 60 samples may need another seed (seeds 2, 3, 6, 7 and 8 go behind).
-    sp.problem.optimizer.seed = 1;
+    // the path): seed 2 routes it so. A change to the optimizer that moves the route of
+    // 2 iterations of 60 samples may need another seed (now seeds 1, 5 and 6 leave no
+    // clear point beside the path; 2–4 and 7–12 pass).
+    sp.problem.optimizer.seed = 2;
     const planner::PlanningProblem& problem = sp.problem;
     q.plan = planner::plan(problem, [&](const planner::CrossEntropyIteration& it) {
       q.lastIteration =
