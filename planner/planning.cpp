@@ -104,13 +104,16 @@ class WaypointEvaluator final : public SampleEvaluator {
       for (int i = 0; i < coarse.count; ++i) {
         const auto& points = coarse.pieces[static_cast<std::size_t>(i)]->points;
         for (std::size_t k = 0; k < points.size(); k += kScreenCollisionStride) {
+          if (points[k].singular) {
+            continue;  // no attitude there (and the sample is infeasible anyway)
+          }
           ++tested;
           hits += problem_.collision->intersects(points[k].state.R, points[k].state.x, clearance)
                       ? 1
                       : 0;
         }
       }
-      if (hits > 0) {
+      if (hits > 0) {  // hits > 0 implies tested > 0
         e.violation += hits / static_cast<double>(tested) + 1.0;
         return e;
       }
