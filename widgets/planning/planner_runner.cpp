@@ -7,7 +7,6 @@
 #include <utility>
 
 #include "planner/errors.hpp"
-#include "planner/inversion.hpp"
 #include "planner/planning.hpp"
 #include "planner/spline.hpp"
 #include "scene/mesh.hpp"
@@ -27,23 +26,21 @@ QString messageOf(const Error& e) {
 
 // Replaces the polylines of `paths` (start → waypoints → goal) by the trajectories the
 // waypoints produce: the position curve fitted through them, at `points` times. Only for
-// the spline methods at a fixed horizon (a free horizon's stage horizon and burn–coast
-// paths are not known here: their polylines stay).
+// the spline methods at a fixed horizon (a free horizon's stage horizon, burn–coast and
+// air-table paths are not known here: their polylines stay).
 void drawAsTrajectories(const planner::PlanningProblem& problem, planner::IterationPaths& paths,
                         const planner::CrossEntropyIteration& it, int points) {
-  if (problem.freeHorizon || problem.layout.mode() == planner::ActuationMode::Underactuated) {
+  const planner::ActuationMode mode = problem.layout.mode();
+  if (problem.freeHorizon || problem.planar || mode == planner::ActuationMode::Underactuated) {
     return;
   }
-  planner::BoundaryConditions boundary = problem.boundary;
-  if (problem.goalAttitudeFree && problem.layout.mode() != planner::ActuationMode::SingleAxis) {
-    boundary.goalAttitude = boundary.start.R;  // as planner::plan does
-  }
-  const planner::TrajectoryGenerator gen(problem.vehicle, problem.environment, problem.layout,
-                                         boundary, problem.generator);
+  const planner::BoundaryConditions& boundary = problem.boundary;
   const double T = problem.generator.horizon;
-  const planner::PositionSplineModel model(
-      problem.generator.waypoints, T,
-      gen.flat() ? planner::Continuity::C3 : planner::Continuity::C2);
+  // The trajectory generator's position model: C3 for a single thrust axis (flatness).
+  const planner::PositionSplineModel model(problem.generator.waypoints, T,
+                                           mode == planner::ActuationMode::SingleAxis
+                                               ? planner::Continuity::C3
+                                               : planner::Continuity::C2);
   planner::PositionCurve curve;
   auto trajectory = [&](const Eigen::VectorXd& z, Eigen::Matrix3Xd& out) {
     model.fit(boundary.start.x, boundary.start.v, planner::samplePositions(problem, z),
