@@ -89,14 +89,20 @@ void Environment::validate(const char* prefix) const {
   }
 }
 
+namespace {
+// The HCW force (linear in x and ẋ), for force() and each pair of forceDerivatives().
+inline Eigen::Vector3d hcwForce(double w, const Eigen::Vector3d& x, const Eigen::Vector3d& v,
+                                double mass) {
+  return mass *
+         Eigen::Vector3d(2.0 * w * v.z(), -w * w * x.y(), -2.0 * w * v.x() + 3.0 * w * w * x.z());
+}
+}  // namespace
+
 Eigen::Vector3d Environment::force(const Eigen::Vector3d& x, const Eigen::Vector3d& v,
                                    double mass) const {
   switch (model) {
-    case Model::Hcw: {
-      const double w = orbitRate;
-      return mass * Eigen::Vector3d(2.0 * w * v.z(), -w * w * x.y(),
-                                    -2.0 * w * v.x() + 3.0 * w * w * x.z());
-    }
+    case Model::Hcw:
+      return hcwForce(orbitRate, x, v, mass);
     case Model::Gravity:
       return mass * gravity;
     case Model::None:
@@ -116,12 +122,8 @@ Eigen::Vector3d Environment::force(const Eigen::Vector3d& x, const Eigen::Vector
 void Environment::forceDerivatives(const Eigen::Vector3d* x, double mass,
                                    Eigen::Vector3d out[3]) const {
   if (model == Model::Hcw) {  // linear in (x, ẋ): the same map on each pair of derivatives
-    const double w = orbitRate, mw = mass * w, mw2 = mw * w;
     for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector3d& p = x[k];
-      const Eigen::Vector3d& v = x[k + 1];
-      out[k] =
-          Eigen::Vector3d(2.0 * mw * v.z(), -mw2 * p.y(), -2.0 * mw * v.x() + 3.0 * mw2 * p.z());
+      out[k] = hcwForce(orbitRate, x[k], x[k + 1], mass);
     }
     return;
   }
