@@ -475,7 +475,9 @@ IterationPaths iterationPaths(const PlanningProblem& problem,
 Eigen::Matrix3Xd samplePositions(const PlanningProblem& problem, const Eigen::VectorXd& z) {
   const int m = problem.generator.waypoints;
   const Eigen::Index stride =
-      problem.planar || problem.layout.mode() == ActuationMode::Underactuated ? 3 : 6;
+      problem.planar || problem.layout.mode() == ActuationMode::Underactuated
+          ? 3
+          : WaypointChart::kCoordinates;
   if (z.size() < stride * m) {
     throw InvalidInput("sample", "expected " + std::to_string(stride * m) + " coordinates, got " +
                                      std::to_string(z.size()));
@@ -510,8 +512,8 @@ void WaypointChart::decode(const Eigen::VectorXd& z, Eigen::Matrix3Xd& positions
   attitudes.resize(static_cast<std::size_t>(m));
   for (int i = 0; i < m; ++i) {
     const auto u = static_cast<std::size_t>(i);
-    positions.col(i) = z.segment<3>(6 * i);
-    attitudes[u] = references_[u] * so3::exp(z.segment<3>(6 * i + 3));
+    positions.col(i) = z.segment<3>(kCoordinates * i);
+    attitudes[u] = references_[u] * so3::exp(z.segment<3>(kCoordinates * i + 3));
   }
 }
 
@@ -524,8 +526,8 @@ Eigen::VectorXd WaypointChart::encode(const Eigen::Matrix3Xd& positions,
   Eigen::VectorXd z(dimension());
   for (int i = 0; i < m; ++i) {
     const auto u = static_cast<std::size_t>(i);
-    z.segment<3>(6 * i) = positions.col(i);
-    z.segment<3>(6 * i + 3) = so3::log(references_[u].transpose() * attitudes[u]);
+    z.segment<3>(kCoordinates * i) = positions.col(i);
+    z.segment<3>(kCoordinates * i + 3) = so3::log(references_[u].transpose() * attitudes[u]);
   }
   return z;
 }
@@ -553,7 +555,8 @@ GaussianMixture detourMixture(const Eigen::VectorXd& line, const Eigen::MatrixXd
   a.cwiseAbs().minCoeff(&k);
   const Vector3d e1 = (Vector3d::Unit(k) - a[k] * a).normalized();
   const Vector3d e2 = a.cross(e1);
-  const int m = static_cast<int>(line.size() / 6);
+  constexpr int c = WaypointChart::kCoordinates;
+  const int m = static_cast<int>(line.size() / c);
   std::vector<Eigen::VectorXd> bends;
   Eigen::VectorXd z = line;
   for (const double h : {0.5 * sigma, sigma, 1.5 * sigma}) {
@@ -562,7 +565,7 @@ GaussianMixture detourMixture(const Eigen::VectorXd& line, const Eigen::MatrixXd
       const Vector3d u = std::cos(phi) * e1 + std::sin(phi) * e2;
       for (int i = 0; i < m; ++i) {
         const double f = static_cast<double>(i + 1) / static_cast<double>(m + 1);
-        z.segment<3>(6 * i) = line.segment<3>(6 * i) + h * std::sin(std::numbers::pi * f) * u;
+        z.segment<3>(c * i) = line.segment<3>(c * i) + h * std::sin(std::numbers::pi * f) * u;
       }
       bends.push_back(z);
     }
@@ -626,8 +629,9 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
       problem.positionSpread > 0.0 ? problem.positionSpread : 0.5 * std::max(0.5, span);
   Eigen::VectorXd diag(chart.dimension());
   for (int i = 0; i < m; ++i) {
-    diag.segment<3>(6 * i).setConstant(sigma * sigma);
-    diag.segment<3>(6 * i + 3).setConstant(problem.attitudeSpread * problem.attitudeSpread);
+    const int o = WaypointChart::kCoordinates * i;  // waypoint i's offset in z
+    diag.segment<3>(o).setConstant(sigma * sigma);
+    diag.segment<3>(o + 3).setConstant(problem.attitudeSpread * problem.attitudeSpread);
   }
   ce.initialCovariance = diag.asDiagonal();
   const PlanningProblem* pp = &problem;

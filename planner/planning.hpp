@@ -26,8 +26,11 @@ class WaypointChart {
   /// Throws InvalidInput naming "waypoint_chart" when a reference is not a rotation.
   explicit WaypointChart(std::vector<Eigen::Matrix3d> references);
 
+  /// Coordinates per waypoint: x_i (3), then δ_i (3).
+  static constexpr int kCoordinates = 6;
+
   int waypoints() const { return static_cast<int>(references_.size()); }
-  int dimension() const { return 6 * waypoints(); }
+  int dimension() const { return kCoordinates * waypoints(); }
   const std::vector<Eigen::Matrix3d>& references() const { return references_; }
 
   /// z (of dimension()) to positions (3 × m) and rotations (m).
