@@ -72,8 +72,8 @@ Commands:
             (seeds 1..P; every obstacle but the servicer moved and turned at
             random near the start-goal line, clear of the start and the goal),
             each N planned for I iterations with planner seeds 1..R. Defaults:
-            DIR out/study, P 6, I 100, R 1, N 250,1000 (about 2 minutes on 2
-            idle cores); --full uses P 10 as the paper does (about 3.5 minutes).
+            DIR out/study, P 6, I 100, R 1, N 250,1000 (about 20 seconds on 2
+            idle cores); --full uses P 10 as the paper does (about 30 seconds).
             Writes DIR/study.csv and DIR/study.png and prints the mean cost at
             iteration 10 relative to the final cost for each N.
   replay DIR

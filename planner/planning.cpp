@@ -36,11 +36,15 @@ constexpr int kHorizonStages = 3;
 constexpr std::uint64_t kSeedStride = 0x9E3779B97F4A7C15ULL;
 // Seeding: each seeded component's covariance is the broad one scaled by this (σ / 10).
 constexpr double kSeedCovarianceScale = 1e-2;
-// Detour components of p_0: directions of the bends tried around the start–goal line, how
-// many of the best bends become components, and their covariance as a multiple of Σ0 (σ/4).
+// Detour components of p_0: directions and magnitudes (σ/2 … 2σ) of the bends tried around
+// the start–goal line, how many of the best bends become components (each with the seeded
+// covariance, Σ0 · kSeedCovarianceScale), and their share of p_0's weight.
 constexpr int kDetourDirections = 8;
+constexpr int kDetourMagnitudes = 13;
 constexpr int kDetourComponents = 8;
-constexpr double kDetourScale = 1.0 / 16.0;
+constexpr double kDetourWeight = 0.8;
+// Fitting the spline to a timed path: points per segment of the least-squares fit.
+constexpr int kFitPointsPerSegment = 16;
 
 // The pieces of one sampled plan: start slew, thrust phase, end slew (the slews empty
 // for layouts without attitude phases). Each piece includes both of its ends.
@@ -66,17 +70,19 @@ Metrics piecewiseMetrics(const TrajectoryGenerator& gen, const PlanPieces& pp) {
 
 // Screening (docs/engine.md, Planning): screen() evaluates a sample on every
 // kScreenStride-th control sample of each piece (and its last one), with the exact
-// (ungrown) collision query at each of those poses but not the swept check. Those samples
-// are a subset of the full grid with the same values, so a bound broken there, or a pose
-// within the clearance of an obstacle, is broken on the full grid: the sample is
-// infeasible, and its screened violation (the fractions and worst excesses over the
-// screened samples) ranks it among the infeasible ones. A sample that passes the screen is
-// provisional, with the screened cost; the optimizer calls evaluate() (the full grid with the swept
-// collision check) for those that can still enter the elite. Feasibility and the cost of every
-// feasible sample are those of the full evaluation.
-constexpr int kScreenStride = 8;
+// (ungrown) collision query at every kScreenCollisionStride-th of those poses but not the
+// swept check. Those samples are a subset of the full grid with the same values, so a
+// bound broken there, or a pose within the clearance of an obstacle, is broken on the full
+// grid: the sample is infeasible, and its screened violation (the fractions and worst
+// excesses over the screened samples) ranks it among the infeasible ones. A sample that
+// passes the screen is provisional, with the screened cost; the optimizer calls
+// evaluate() (the full grid with the swept collision check) for those that can still
+// enter the elite. Feasibility and the cost of every feasible sample are those of the full
+// evaluation. (Stride 16 ranks as well as stride 8 since the detour bends are timed, with
+// 20 % fewer instructions; docs/engine.md gives the numbers.)
+constexpr int kScreenStride = 16;
 // Every this many screened poses get the exact collision query (every 32nd control sample).
-constexpr std::size_t kScreenCollisionStride = 4;
+constexpr std::size_t kScreenCollisionStride = 2;
 
 class WaypointEvaluator final : public SampleEvaluator {
  public:
@@ -359,6 +365,14 @@ double restToRest(double tau) {
   return tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau);
 }
 
+// The cubic time law 3τ² − 2τ³: at rest at both ends, but with a nonzero acceleration
+// there, so a single-axis vehicle's initial and final thrust directions are well defined
+// (the quintic law's vanishing end accelerations leave them to the jerk, and the slews to
+// reach them break the torque bound).
+double cubicRestToRest(double tau) {
+  return tau * tau * (3.0 - 2.0 * tau);
+}
+
 // Inverse of restToRest on [0, 1] (bisection; it is increasing).
 double restToRestInverse(double s) {
   double lo = 0.0, hi = 1.0;
@@ -369,21 +383,77 @@ double restToRestInverse(double s) {
   return 0.5 * (lo + hi);
 }
 
+// The least-squares fit of the position spline to a timed path. The spline is an affine
+// function of the waypoints, x(t) = c₀(t) + Σ_i b_i(t) w_i (c₀ the spline through zero
+// waypoints, b_i the one through the i-th unit waypoint minus c₀), so fitting it at the
+// times t_j = jT/J, j = 1 … J − 1, J = kFitPointsPerSegment (m + 1), is a linear least-
+// squares problem whose matrix [b_i(t_j)] depends only on the generator: it is factorised
+// once and reused for every path.
+class SplinePathFit {
+ public:
+  explicit SplinePathFit(const TrajectoryGenerator& gen)
+      : m_(gen.options().waypoints), J_(kFitPointsPerSegment * (m_ + 1)) {
+    const double T = gen.options().horizon;
+    const BoundaryConditions& b = gen.boundary();
+    const PositionSplineModel model(m_, T, gen.flat() ? Continuity::C3 : Continuity::C2);
+    basis_.resize(J_ - 1, m_);
+    offset_.resize(J_ - 1, 3);
+    const Eigen::Matrix3Xd zero = Eigen::Matrix3Xd::Zero(3, m_);
+    PositionCurve c0;
+    model.fit(b.start.x, b.start.v, zero, b.goalPosition, b.goalVelocity, c0);
+    for (int j = 1; j < J_; ++j) {
+      offset_.row(j - 1) = c0.eval(T * j / J_).transpose();
+    }
+    for (int i = 0; i < m_; ++i) {
+      Eigen::Matrix3Xd unit = zero;
+      unit(0, i) = 1.0;
+      PositionCurve ci;
+      model.fit(b.start.x, b.start.v, unit, b.goalPosition, b.goalVelocity, ci);
+      for (int j = 1; j < J_; ++j) {
+        basis_(j - 1, i) = ci.eval(T * j / J_).x() - offset_(j - 1, 0);
+      }
+    }
+    qr_.compute(basis_);
+  }
+
+  /// J: the fit times are τ_j = j/J of the horizon, j = 1 … J − 1.
+  int intervals() const { return J_; }
+  /// Row of the fit time at knot k (τ = k/(m + 1)), 1 ≤ k ≤ m.
+  int knotRow(int k) const { return kFitPointsPerSegment * k - 1; }
+
+  /// The waypoints (3 × m) whose spline is closest in least squares to `path`, whose row
+  /// j − 1 is the path's position at τ_j. With `heavyRow` ≥ 0 that row weighs 100 times
+  /// the others (a new factorisation).
+  Eigen::Matrix3Xd fit(const Eigen::MatrixX3d& path, int heavyRow = -1) const {
+    Eigen::MatrixX3d target = path - offset_;
+    if (heavyRow < 0) {
+      return qr_.solve(target).transpose();
+    }
+    Eigen::MatrixXd basis = basis_;
+    basis.row(heavyRow) *= 100.0;
+    target.row(heavyRow) *= 100.0;
+    return basis.colPivHouseholderQr().solve(target).transpose();
+  }
+
+ private:
+  int m_, J_;
+  Eigen::MatrixXd basis_;
+  Eigen::MatrixX3d offset_;
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr_;
+};
+
 // The waypoint vector z whose spline follows the path best. The path is timed by the
 // rest-to-rest law over T, warped (piecewise linearly in time) so that its tightest point
 // (least clearance, of 256 points along it) falls on the nearest knot; the waypoints are
-// the least-squares fit of the position spline (a linear function of them) to the timed
-// path at 16 points per segment, the tightest point weighted 100 times, so the spline
-// passes (almost) through the narrow part where the path does. Attitudes: the path's at
-// the knots when it carries them (fully actuated), else the chart's references (the
-// straight-line defaults: a single-axis vehicle's attitude follows its thrust).
-Eigen::VectorXd waypointsAlong(const GeometricPath& path, const TrajectoryGenerator& gen,
+// the least-squares fit of the position spline (SplinePathFit) to the timed path, the
+// tightest point weighted 100 times, so the spline passes (almost) through the narrow
+// part where the path does. Attitudes: the path's at the knots when it carries them
+// (fully actuated), else the chart's references (the straight-line defaults: a
+// single-axis vehicle's attitude follows its thrust).
+Eigen::VectorXd waypointsAlong(const GeometricPath& path, const SplinePathFit& fit,
                                const CollisionQuery& world, bool pathAttitudes, double r,
                                const WaypointChart& chart) {
-  const int m = gen.options().waypoints;
-  const double T = gen.options().horizon;
-  const BoundaryConditions& b = gen.boundary();
-  const PositionSplineModel model(m, T, gen.flat() ? Continuity::C3 : Continuity::C2);
+  const int m = chart.waypoints();
   const PathCurve curve(path, r);
   Vector3d x;
   Matrix3d R;
@@ -408,31 +478,13 @@ Eigen::VectorXd waypointsAlong(const GeometricPath& path, const TrajectoryGenera
   };
   auto pathAt = [&](double tau) { curve.at(restToRest(warp(tau)), x, R); };
 
-  constexpr int kPerSegment = 16;
-  const int J = kPerSegment * (m + 1);
-  Eigen::MatrixXd basis(J - 1, m);
-  Eigen::MatrixXd target(J - 1, 3);
-  const Eigen::Matrix3Xd zero = Eigen::Matrix3Xd::Zero(3, m);
-  PositionCurve c0;
-  model.fit(b.start.x, b.start.v, zero, b.goalPosition, b.goalVelocity, c0);
+  const int J = fit.intervals();
+  Eigen::MatrixX3d target(J - 1, 3);
   for (int j = 1; j < J; ++j) {
     pathAt(static_cast<double>(j) / J);
-    target.row(j - 1) = (x - c0.eval(T * j / J)).transpose();
+    target.row(j - 1) = x.transpose();
   }
-  for (int i = 0; i < m; ++i) {
-    Eigen::Matrix3Xd unit = zero;
-    unit(0, i) = 1.0;
-    PositionCurve ci;
-    model.fit(b.start.x, b.start.v, unit, b.goalPosition, b.goalVelocity, ci);
-    for (int j = 1; j < J; ++j) {
-      basis(j - 1, i) = ci.eval(T * j / J).x() - c0.eval(T * j / J).x();
-    }
-  }
-  const int tightRow = kPerSegment * kStar - 1;
-  basis.row(tightRow) *= 100.0;
-  target.row(tightRow) *= 100.0;
-  const Eigen::MatrixXd w = basis.colPivHouseholderQr().solve(target);  // m × 3
-  const Eigen::Matrix3Xd positions = w.transpose();
+  const Eigen::Matrix3Xd positions = fit.fit(target, fit.knotRow(kStar));
   std::vector<Matrix3d> rs = chart.references();
   if (pathAttitudes) {
     for (int i = 0; i < m; ++i) {
@@ -532,18 +584,24 @@ Eigen::VectorXd WaypointChart::encode(const Eigen::Matrix3Xd& positions,
   return z;
 }
 
-// Detour components of p_0 (docs/engine.md, Planning): bends of the straight line (the
-// broad Gaussian's mean μ0) around it, ranked by evaluateAll (a screen, then a full
-// evaluation of each bend the screen leaves provisional) before the first
-// iteration (in parallel on the optimizer's thread count; the ranking does not depend on
-// it). A bend moves the interior waypoints by h·sin(π f) along a direction u
-// perpendicular to the start–goal line (f ∈ (0, 1) the waypoint's place along it):
-// kDetourDirections directions, h = σ/2, σ and 3σ/2. The kDetourComponents best bends by
-// the optimizer's ranking share half of p_0's weight, each N(bend, Σ0 · kDetourScale);
-// the broad N(μ0, Σ0) keeps the other half. Returns an empty mixture (p_0 = N(μ0, Σ0))
-// when start and goal coincide or `stop` was requested.
+// Detour components of p_0 (docs/engine.md, Planning): bends of the start–goal line
+// x(s) = x₀ + s d + h sin(πs) u, s ∈ [0, 1], for kDetourDirections directions u
+// perpendicular to d and kDetourMagnitudes magnitudes h from σ/2 to 2σ. Each bend is a
+// path, timed by the cubic rest-to-rest law along its arc length (at rest at both ends,
+// fastest in the middle, as a plan from rest to rest moves) and fitted by the spline
+// (SplinePathFit); the waypoint attitudes are the chart's references (`line`'s). The bends
+// are ranked with the line itself (μ0) by evaluateAll (a screen, then a full evaluation of
+// each one the screen leaves provisional; in parallel on the optimizer's thread count, the
+// ranking does not depend on it). Of the bends that rank before the line, the
+// kDetourComponents best share kDetourWeight of p_0's weight, each
+// N(bend, Σ0 · kSeedCovarianceScale); the broad N(μ0, Σ0) keeps the rest. Returns an
+// empty mixture (p_0 = N(μ0, Σ0)) when the line is feasible (detours are for getting
+// around what blocks it; narrow components would only hold the search near the bends),
+// when no bend ranks before it, when start and goal coincide or when `stop` was
+// requested.
 GaussianMixture detourMixture(const Eigen::VectorXd& line, const Eigen::MatrixXd& covariance,
                               const BoundaryConditions& boundary, double sigma,
+                              const SplinePathFit& fit,
                               const std::function<std::unique_ptr<SampleEvaluator>()>& evaluators,
                               int threads, std::stop_token stop) {
   const Vector3d d = boundary.goalPosition - boundary.start.x;
@@ -557,37 +615,69 @@ GaussianMixture detourMixture(const Eigen::VectorXd& line, const Eigen::MatrixXd
   const Vector3d e2 = a.cross(e1);
   constexpr int c = WaypointChart::kCoordinates;
   const int m = static_cast<int>(line.size() / c);
+  const int J = fit.intervals();
+  // The bend's arc length at s_q = q/Q (a polygon of Q sides), to time it.
+  constexpr int Q = 64;
+  std::array<double, Q + 1> length{};
+  Eigen::MatrixX3d timed(J - 1, 3);
   std::vector<Eigen::VectorXd> bends;
   Eigen::VectorXd z = line;
-  for (const double h : {0.5 * sigma, sigma, 1.5 * sigma}) {
+  for (int q = 0; q < kDetourMagnitudes; ++q) {
+    const double h = sigma * (0.5 + 1.5 * q / (kDetourMagnitudes - 1));
     for (int dir = 0; dir < kDetourDirections; ++dir) {
       const double phi = 2.0 * std::numbers::pi * dir / kDetourDirections;
       const Vector3d u = std::cos(phi) * e1 + std::sin(phi) * e2;
-      for (int i = 0; i < m; ++i) {
-        const double f = static_cast<double>(i + 1) / static_cast<double>(m + 1);
-        z.segment<3>(c * i) = line.segment<3>(c * i) + h * std::sin(std::numbers::pi * f) * u;
+      auto at = [&](double s) -> Vector3d {
+        return boundary.start.x + s * d + h * std::sin(std::numbers::pi * s) * u;
+      };
+      for (int i = 1; i <= Q; ++i) {
+        length[i] = length[i - 1] + (at(static_cast<double>(i) / Q) - at((i - 1.0) / Q)).norm();
+      }
+      int i = 1;
+      for (int j = 1; j < J; ++j) {
+        const double target = cubicRestToRest(static_cast<double>(j) / J) * length[Q];
+        while (i < Q && length[i] < target) {
+          ++i;
+        }
+        const double span = length[i] - length[i - 1];
+        const double w = span > 0.0 ? std::clamp((target - length[i - 1]) / span, 0.0, 1.0) : 1.0;
+        timed.row(j - 1) = at((i - 1.0 + w) / Q).transpose();
+      }
+      const Eigen::Matrix3Xd positions = fit.fit(timed);
+      for (int w = 0; w < m; ++w) {
+        z.segment<3>(c * w) = positions.col(w);
       }
       bends.push_back(z);
     }
   }
+  bends.push_back(line);  // ranked with the bends, last
   const std::optional<std::vector<Evaluation>> values =
       evaluateAll(bends, threads, evaluators, std::move(stop));
-  if (!values) {
-    return {};
+  if (!values || values->back().feasible()) {
+    return {};  // stopped, or no detour needed: the broad Gaussian around the line searches best
   }
+  const Evaluation& straight = values->back();
+  bends.pop_back();
   std::vector<std::size_t> order(bends.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
     return ranksBefore((*values)[x], (*values)[y]);
   });
-  const int count = std::min(kDetourComponents, static_cast<int>(bends.size()));
-  std::vector<double> weights{0.5};
+  int count = 0;  // of the best bends, those that rank before the line
+  while (count < kDetourComponents &&
+         ranksBefore((*values)[order[static_cast<std::size_t>(count)]], straight)) {
+    ++count;
+  }
+  if (count == 0) {
+    return {};
+  }
+  std::vector<double> weights{1.0 - kDetourWeight};
   std::vector<Eigen::VectorXd> means{line};
   std::vector<Eigen::MatrixXd> covariances{covariance};
-  for (int c = 0; c < count; ++c) {
-    weights.push_back(0.5 / count);
-    means.push_back(bends[order[static_cast<std::size_t>(c)]]);
-    covariances.push_back(covariance * kDetourScale);
+  for (int b = 0; b < count; ++b) {
+    weights.push_back(kDetourWeight / count);
+    means.push_back(bends[order[static_cast<std::size_t>(b)]]);
+    covariances.push_back(covariance * kSeedCovarianceScale);
   }
   return GaussianMixture(std::move(weights), std::move(means), std::move(covariances));
 }
@@ -643,9 +733,11 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     };
   };
   // Detour components of p_0 (docs/engine.md, Planning), unless RRT* seeding makes its own.
+  const SplinePathFit pathFit(*gen);
   if (problem.seeding.method != SeedingMethod::RrtStar || !problem.collision) {
-    ce.initialMixture = detourMixture(ce.initialMean, ce.initialCovariance, thrustBoundary, sigma,
-                                      evaluatorsFor(gen.get()), problem.optimizer.threads, stop);
+    ce.initialMixture =
+        detourMixture(ce.initialMean, ce.initialCovariance, thrustBoundary, sigma, pathFit,
+                      evaluatorsFor(gen.get()), problem.optimizer.threads, stop);
   }
   Plan out;
   // Seeding: RRT* paths through the obstacles as further components of p_0, beside the
@@ -672,7 +764,8 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
           planGeometricPath(*problem.collision, thrustBoundary.start.R, thrustBoundary.start.x,
                             boundary.goalAttitude, thrustBoundary.goalPosition, o, stop);
       if (path) {
-        means.push_back(waypointsAlong(*path, *gen, *problem.collision, pathAttitudes, r, chart));
+        means.push_back(
+            waypointsAlong(*path, pathFit, *problem.collision, pathAttitudes, r, chart));
         covariances.push_back(ce.initialCovariance * kSeedCovarianceScale);
         ++out.seedPaths;
       }
