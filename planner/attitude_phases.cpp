@@ -150,13 +150,11 @@ void AttitudePhases::fit(const TrajectoryPoint& first, const TrajectoryPoint& la
   if (!active()) {
     return;
   }
-  // A singular end of the thrust phase (the thrust axis half a turn from the desired one,
-  // TrajectoryPoint::singular) has no exact attitude, and its sample is infeasible
-  // anyway: the slews then meet the nearest rotation, so that the sample is still scored
-  // (ranked by its violation) instead of stopping the optimization with an exception.
-  auto rotation = [](const Matrix3d& R) { return so3::isRotation(R) ? R : so3::orthonormalize(R); };
-  const Matrix3d firstR = rotation(first.state.R);
-  const Matrix3d lastR = rotation(last.state.R);
+  // The thrust phase's attitudes are rotations, also at a singular end (the thrust axis
+  // half a turn from the desired one: inversion.cpp's stand-in half turn; the sample is
+  // infeasible, and the slews still meet it, so that it is scored by its violation).
+  const Matrix3d& firstR = first.state.R;
+  const Matrix3d& lastR = last.state.R;
   out.start.fit(boundary_.start.R, boundary_.start.w, kNoWaypoints, firstR, first.state.w,
                 startDuration_);
   // A free goal attitude: where a uniform change of rate from the arrival rate to the goal

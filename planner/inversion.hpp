@@ -74,7 +74,11 @@ struct TrajectoryPoint {
   Eigen::Vector3d omegaDot = Eigen::Vector3d::Zero();      ///< ω̇, body axes
   Wrench wrench;                                           ///< control torque/force, body
   Eigen::Vector3d thrustAxis = Eigen::Vector3d::UnitZ();   ///< frame direction n (SingleAxis)
-  bool singular = false;  ///< the attitude could not be aligned (thrust axis opposite)
+  /// The thrust axis is half a turn from the desired body axis (within 1.5 mrad): there is
+  /// no smallest rotation between them, and the attitude is the half turn about an axis
+  /// perpendicular to both (a rotation, with the thrust axis within 1.5 mrad of n), and the
+  /// body rate not meaningful. A plan with such a sample is infeasible.
+  bool singular = false;
 };
 
 /// A sampled plan: states, controls, and each actuator's command, at t_k = k h

@@ -111,7 +111,7 @@ class WaypointEvaluator final : public SampleEvaluator {
         const auto& points = coarse.pieces[static_cast<std::size_t>(i)]->points;
         for (std::size_t k = 0; k < points.size(); k += kScreenCollisionStride) {
           if (points[k].singular) {
-            continue;  // no attitude there (and the sample is infeasible anyway)
+            continue;  // the attitude there is a stand-in (and the sample infeasible anyway)
           }
           ++tested;
           hits += problem_.collision->intersects(points[k].state.R, points[k].state.x, clearance)

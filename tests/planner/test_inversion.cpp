@@ -265,3 +265,36 @@ TEST(TrajectoryGenerator, SetHorizonGeneratesWhatTheGeneratorBuiltForThatHorizon
     EXPECT_EQ(moved.sampleCount(), 601);
   }
 }
+
+// Where the thrust must point half a turn from the desired body axis (a single-axis
+// vehicle held upright, R_d = I, pushed straight down), there is no smallest rotation
+// taking one onto the other: the sample is flagged singular, and its attitude is still a
+// rotation whose thrust axis points along the demanded thrust (within the 1.5 mrad of the
+// singular band), so that every consumer (slews, collision queries, exports) gets one.
+TEST(InversionSingular, HalfATurnFromTheDesiredAxisIsFlaggedAndStillARotation) {
+  cp::BoundaryConditions bc;
+  bc.goalPosition = Vector3d(0.0, 0.0, -1.0);
+  cp::GeneratorOptions opt;
+  opt.horizon = 300.0;
+  opt.waypoints = 2;
+  const cp::TrajectoryGenerator gen(cp::Vehicle{}, cp::Environment::none(),
+                                    cp::ThrusterLayout::acsPlusZ(), bc, opt);
+  Eigen::Matrix3Xd positions(3, 2);
+  positions.col(0) = Vector3d(0.0, 0.0, -0.1);
+  positions.col(1) = Vector3d(0.0, 0.0, -0.9);
+  const std::vector<Matrix3d> attitudes(2, Matrix3d::Identity());
+  cp::Motion motion;
+  cp::SampledTrajectory traj;
+  gen.generate(positions, attitudes, motion, traj);
+  ASSERT_TRUE(traj.singular);
+  int singular = 0;
+  for (const cp::TrajectoryPoint& p : traj.points) {
+    EXPECT_TRUE(cp::so3::isRotation(p.state.R)) << "t = " << p.t;
+    EXPECT_TRUE(p.state.R.allFinite() && p.state.w.allFinite()) << "t = " << p.t;
+    if (p.singular) {
+      ++singular;
+      EXPECT_GT((p.state.R * Vector3d::UnitZ()).dot(p.thrustAxis), std::cos(2e-3)) << "t = " << p.t;
+    }
+  }
+  EXPECT_GT(singular, 0);
+}

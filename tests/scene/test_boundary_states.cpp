@@ -11,6 +11,7 @@
 #include "planner/attitude_phases.hpp"
 #include "planner/dynamics.hpp"
 #include "planner/export.hpp"
+#include "planner/inversion.hpp"
 #include "planner/planning.hpp"
 #include "planner/so3.hpp"
 #include "scene/problem.hpp"
@@ -155,10 +156,12 @@ TEST(AttitudePhases, SingleAxisSlewsArePartOfThePlanAndItsCost) {
 }
 
 // Found by `bench --study` (placement 6, N = 1000): a sample whose thrust phase ends at a
-// singular point (the thrust axis half a turn from the desired one: its attitude is not a
-// rotation) made the end slew's fit throw "R0: must be a rotation matrix" out of the
-// evaluator, which stopped the whole optimization. The slews now meet the nearest rotation
-// and the sample stays what its singular point makes it: infeasible.
+// singular point (the thrust axis half a turn from the desired one) made the end slew's
+// fit throw "R0: must be a rotation matrix" out of the evaluator, which stopped the whole
+// optimization: the inversion's attitude there was not a rotation. It now is (a half turn,
+// inversion.hpp), so the slews meet it and the sample stays what its singular point makes
+// it: infeasible. The thrust phase here is a real one: an ACS+Z vehicle held upright
+// (R_d = I) and pushed straight down, singular while it accelerates downwards.
 TEST(AttitudePhases, ASingularThrustPhaseEndIsFittedNotThrown) {
   const cs::Scenario s = cs::loadBuiltinScenario("reconfiguration-acsz").scenario;
   const cs::ScenarioProblem sp = cs::makePlanningProblem(s);
@@ -166,13 +169,30 @@ TEST(AttitudePhases, ASingularThrustPhaseEndIsFittedNotThrown) {
   const cp::AttitudePhases phases(p.vehicle, p.environment, p.layout, p.boundary,
                                   p.goalAttitudeFree, p.generator.controlStep);
   ASSERT_TRUE(phases.active());
-  cp::TrajectoryPoint first, last;
+
+  cp::BoundaryConditions down;
+  down.goalPosition = Eigen::Vector3d(0.0, 0.0, -1.0);
+  cp::GeneratorOptions o;
+  o.waypoints = 2;
+  const cp::TrajectoryGenerator gen(p.vehicle, cp::Environment::none(), p.layout, down, o);
+  Eigen::Matrix3Xd positions(3, 2);
+  positions.col(0) = Eigen::Vector3d(0.0, 0.0, -0.1);
+  positions.col(1) = Eigen::Vector3d(0.0, 0.0, -0.9);
+  cp::Motion motion;
+  cp::SampledTrajectory traj;
+  gen.generate(positions, std::vector<Eigen::Matrix3d>(2, Eigen::Matrix3d::Identity()), motion,
+               traj);
+  const cp::TrajectoryPoint* last = nullptr;
+  for (const cp::TrajectoryPoint& q : traj.points) {
+    if (q.singular) {
+      last = &q;
+    }
+  }
+  ASSERT_NE(last, nullptr);
+  cp::TrajectoryPoint first;
   first.state.R = phases.thrustBoundary().start.R;
-  last.state.R = Eigen::Matrix3d::Identity();
-  last.state.R(0, 1) = 0.4;  // what invertFlat returns at w ≈ 0: not orthonormal
-  last.singular = true;
   cp::PhaseCurves curves;
-  ASSERT_NO_THROW(phases.fit(first, last, curves));
+  ASSERT_NO_THROW(phases.fit(first, *last, curves));
   const cp::TrajectoryPoint end = phases.endAt(curves, 0.0);
   EXPECT_TRUE(cp::so3::isRotation(end.state.R));
 }
