@@ -70,6 +70,10 @@ bool SampledTrajectory::allOk() const {
          std::all_of(allocationOk.begin(), allocationOk.end(), [](char c) { return c != 0; });
 }
 
+Continuity positionContinuity(ActuationMode mode) {
+  return mode == ActuationMode::SingleAxis ? Continuity::C3 : Continuity::C2;
+}
+
 TrajectoryGenerator::TrajectoryGenerator(Vehicle vehicle, Environment environment,
                                          ThrusterLayout layout, BoundaryConditions boundary,
                                          GeneratorOptions options)
@@ -78,8 +82,7 @@ TrajectoryGenerator::TrajectoryGenerator(Vehicle vehicle, Environment environmen
       layout_(std::move(layout)),
       boundary_(std::move(boundary)),
       options_((options.validate(), options)),
-      spline_(options_.waypoints, options_.horizon,
-              layout_.mode() == ActuationMode::SingleAxis ? Continuity::C3 : Continuity::C2) {
+      spline_(options_.waypoints, options_.horizon, positionContinuity(layout_.mode())) {
   vehicle_.validate();
   environment_.validate();
   boundary_.validate();

@@ -94,6 +94,11 @@ struct SampledTrajectory {
 
 class TrajectoryGenerator;
 
+/// The position curve's continuity for a layout's actuation mode: C3 for a single thrust
+/// axis (the attitude follows the thrust, which needs x up to its 4th derivative), else
+/// C2. What TrajectoryGenerator fits; also for drawing sample paths without a generator.
+Continuity positionContinuity(ActuationMode mode);
+
 /// The curves fitted through one waypoint set: evaluates the exact motion and controls at
 /// any time. Reusable: fit() does not allocate once sized.
 class Motion {
@@ -135,6 +140,8 @@ class TrajectoryGenerator {
   const BoundaryConditions& boundary() const { return boundary_; }
   const GeneratorOptions& options() const { return options_; }
   bool flat() const { return flat_; }
+  /// The position spline the waypoints are fitted with (affine in them).
+  const PositionSplineModel& positionModel() const { return spline_; }
   int sampleCount() const { return sampleCount_; }
   double sampleTime(int k) const;
 

@@ -395,7 +395,7 @@ class SplinePathFit {
       : m_(gen.options().waypoints), J_(kFitPointsPerSegment * (m_ + 1)) {
     const double T = gen.options().horizon;
     const BoundaryConditions& b = gen.boundary();
-    const PositionSplineModel model(m_, T, gen.flat() ? Continuity::C3 : Continuity::C2);
+    const PositionSplineModel& model = gen.positionModel();
     basis_.resize(J_ - 1, m_);
     offset_.resize(J_ - 1, 3);
     const Eigen::Matrix3Xd zero = Eigen::Matrix3Xd::Zero(3, m_);

@@ -96,27 +96,21 @@ void PositionCurve::evalInSegment(int segment, double h, Eigen::Vector3d* out,
     throw InvalidInput("upToDerivative", "must be in [0, 4]");
   }
   const Coefficients& c = segments_[static_cast<std::size_t>(segment)];
-  if (upToDerivative >= 2) {
-    // The trajectory generator's cases (derivatives 0..2 or 0..4), written out: each
-    // derivative by Horner's rule in h with the falling factorials folded in.
-    const auto c0 = c.col(0), c1 = c.col(1), c2 = c.col(2), c3 = c.col(3), c4 = c.col(4);
-    out[0] = (((c4 * h + c3) * h + c2) * h + c1) * h + c0;
+  // Each derivative by Horner's rule in h with the falling factorials j!/(j − n)! folded in
+  // (the arithmetic of eval(), written out for the trajectory generator's hot path).
+  const auto c0 = c.col(0), c1 = c.col(1), c2 = c.col(2), c3 = c.col(3), c4 = c.col(4);
+  out[0] = (((c4 * h + c3) * h + c2) * h + c1) * h + c0;
+  if (upToDerivative >= 1) {
     out[1] = ((4.0 * c4 * h + 3.0 * c3) * h + 2.0 * c2) * h + c1;
-    out[2] = (12.0 * c4 * h + 6.0 * c3) * h + 2.0 * c2;
-    if (upToDerivative >= 3) {
-      out[3] = 24.0 * c4 * h + 6.0 * c3;
-    }
-    if (upToDerivative == 4) {
-      out[4] = 24.0 * c4;
-    }
-    return;
   }
-  for (int n = 0; n <= upToDerivative; ++n) {
-    Eigen::Vector3d v = kFalling[4][n] * c.col(4);
-    for (int j = 3; j >= n; --j) {
-      v = v * h + kFalling[j][n] * c.col(j);
-    }
-    out[n] = v;
+  if (upToDerivative >= 2) {
+    out[2] = (12.0 * c4 * h + 6.0 * c3) * h + 2.0 * c2;
+  }
+  if (upToDerivative >= 3) {
+    out[3] = 24.0 * c4 * h + 6.0 * c3;
+  }
+  if (upToDerivative == 4) {
+    out[4] = 24.0 * c4;
   }
 }
 

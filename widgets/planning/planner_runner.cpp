@@ -36,11 +36,8 @@ void drawAsTrajectories(const planner::PlanningProblem& problem, planner::Iterat
   }
   const planner::BoundaryConditions& boundary = problem.boundary;
   const double T = problem.generator.horizon;
-  // The trajectory generator's position model: C3 for a single thrust axis (flatness).
   const planner::PositionSplineModel model(problem.generator.waypoints, T,
-                                           mode == planner::ActuationMode::SingleAxis
-                                               ? planner::Continuity::C3
-                                               : planner::Continuity::C2);
+                                           planner::positionContinuity(mode));
   planner::PositionCurve curve;
   auto trajectory = [&](const Eigen::VectorXd& z, Eigen::Matrix3Xd& out) {
     model.fit(boundary.start.x, boundary.start.v, planner::samplePositions(problem, z),
