@@ -240,30 +240,32 @@ TrajectoryPoint TrajectoryGenerator::invertFlat(const Vector3d* x, const Rotatio
   const Vector3d WQ = vD - (wD * iw) * v + iw * vxvD;
   const Vector3d WQD = vDD - (wDD * iw - wD * wD * iw * iw) * v - (wD * iw) * vD +
                        iw * v.cross(vDD) - (wD * iw * iw) * vxvD;
-  // Near w = 0 (a half a turn from d) the smallest rotation is undefined and the formula
-  // above no longer gives a rotation; there Q is the half turn about the axis
-  // perpendicular to d along v (any one when v vanishes), which takes d onto −d, within
-  // 1.5 mrad of a. The sample is singular, so infeasible; this keeps its attitude a
-  // rotation for every consumer.
-  Matrix3d half = Matrix3d::Zero();
-  if (p.singular) {
-    const Vector3d u = v.norm() > 1e-12 ? Vector3d(v.normalized()) : d.unitOrthogonal();
-    half = 2.0 * u * u.transpose() - Matrix3d::Identity();
-  }
-  auto applyQ = [&](const Vector3d& x) -> Vector3d {
-    if (p.singular) {
-      return half * x;
-    }
-    const Vector3d vx = v.cross(x);
-    return x + vx + iw * v.cross(vx);
-  };
   Matrix3d R;
-  for (int j = 0; j < 3; ++j) {
-    R.col(j) = applyQ(Rd.col(j));
+  Vector3d QWd, QWdD;  // Q W_d and Q Ẇ_d
+  if (!p.singular) {
+    auto applyQ = [&](const Vector3d& x) -> Vector3d {
+      const Vector3d vx = v.cross(x);
+      return x + vx + iw * v.cross(vx);
+    };
+    for (int j = 0; j < 3; ++j) {
+      R.col(j) = applyQ(Rd.col(j));
+    }
+    QWd = applyQ(Wd);
+    QWdD = applyQ(WdD);
+  } else {
+    // Near w = 0 (a half a turn from d) the smallest rotation is undefined and the formula
+    // above no longer gives a rotation; there Q is the half turn about the axis
+    // perpendicular to d along v (any one when v vanishes), which takes d onto −d, within
+    // 1.5 mrad of a. The sample is singular, so infeasible; this keeps its attitude a
+    // rotation for every consumer.
+    const Vector3d u = v.norm() > 1e-12 ? Vector3d(v.normalized()) : d.unitOrthogonal();
+    const Matrix3d half = 2.0 * u * u.transpose() - Matrix3d::Identity();
+    R = half * Rd;
+    QWd = half * Wd;
+    QWdD = half * WdD;
   }
-  const Vector3d QWd = applyQ(Wd);
   const Vector3d W = WQ + QWd;
-  const Vector3d WD = WQD + WQ.cross(QWd) + applyQ(WdD);
+  const Vector3d WD = WQD + WQ.cross(QWd) + QWdD;
   p.state.R = R;
   p.state.x = x[0];
   p.state.v = x[1];

@@ -120,7 +120,7 @@ class WaypointEvaluator final : public SampleEvaluator {
         }
       }
       if (hits > 0) {  // hits > 0 implies tested > 0
-        e.violation += hits / static_cast<double>(tested) + 1.0;
+        e.violation += ConstraintScorer::collisionViolation(hits, tested);
         return e;
       }
     }
