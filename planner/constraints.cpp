@@ -126,7 +126,12 @@ int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, 
     self(self, k0, c);
     self(self, c + 1, k1);
   };
-  constexpr int kBlock = 8;
+  // Pairs of samples first: the vehicle mostly flies within a sweep of the obstacles
+  // (docking, crater floors), where a larger block's test fails and its halvings repeat
+  // the work (callgrind, instructions of plan(): reconfiguration-acsz real time −4.6 %,
+  // crater-acsz −2.9 %, crater-t10 −15 % against blocks of 8; the leaves, hence the
+  // hits, are the same).
+  constexpr int kBlock = 2;
   for (int k0 = 0; k0 < n; k0 += kBlock) {
     test(test, k0, std::min(n - 1, k0 + kBlock - 1));
   }
