@@ -152,8 +152,15 @@ double angleBetween(const Matrix3d& R1, const Matrix3d& R2) {
 }
 
 bool isRotation(const Matrix3d& R) {
-  return R.allFinite() && (R.transpose() * R - Matrix3d::Identity()).norm() <= kRotationTolerance &&
-         R.determinant() > 0.0;
+  // ‖RᵀR − I‖²_F from the six distinct entries of the symmetric RᵀR (the collision
+  // queries check every pose they are given, so this runs per query). A non-finite
+  // entry makes the sum NaN or +∞, and the comparison false.
+  const auto c0 = R.col(0), c1 = R.col(1), c2 = R.col(2);
+  const double d0 = c0.squaredNorm() - 1.0, d1 = c1.squaredNorm() - 1.0,
+               d2 = c2.squaredNorm() - 1.0;
+  const double o01 = c0.dot(c1), o02 = c0.dot(c2), o12 = c1.dot(c2);
+  const double e2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (o01 * o01 + o02 * o02 + o12 * o12);
+  return e2 <= kRotationTolerance * kRotationTolerance && c0.cross(c1).dot(c2) > 0.0;
 }
 
 Matrix3d orthonormalize(const Matrix3d& R) {

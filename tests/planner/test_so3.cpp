@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -130,5 +131,29 @@ TEST(So3, ZeroQuaternionIsRejectedWithFieldName) {
   } catch (const cubeplan::planner::InvalidInput& e) {
     EXPECT_EQ(e.field(), "start.orientation");
     EXPECT_NE(std::string(e.what()).find("start.orientation"), std::string::npos);
+  }
+}
+
+// The one rotation test: rotations pass; a reflection, a matrix stretched past the
+// tolerance, and non-finite entries do not. The tolerance is on ‖RᵀR − I‖_F: stretching
+// one axis by 1 + ε gives ‖RᵀR − I‖_F = 2ε + ε², so ε = 0.4e-6 passes and ε = 0.6e-6 not.
+TEST(So3, IsRotationAcceptsRotationsAndRejectsReflectionsStretchesAndNonFinite) {
+  for (const Vector3d& v : testVectors()) {
+    const Matrix3d R = so3::exp(v);
+    ASSERT_TRUE(so3::isRotation(R)) << v.transpose();
+    EXPECT_FALSE(so3::isRotation(-R)) << v.transpose();  // det −1
+    Matrix3d inside = R, outside = R;
+    inside.col(1) *= 1.0 + 0.4e-6;
+    outside.col(1) *= 1.0 + 0.6e-6;
+    EXPECT_TRUE(so3::isRotation(inside)) << v.transpose();
+    EXPECT_FALSE(so3::isRotation(outside)) << v.transpose();
+  }
+  for (const double bad : {std::nan(""), std::numeric_limits<double>::infinity(),
+                           -std::numeric_limits<double>::infinity()}) {
+    for (int i = 0; i < 9; ++i) {
+      Matrix3d R = Matrix3d::Identity();
+      R(i / 3, i % 3) = bad;
+      EXPECT_FALSE(so3::isRotation(R)) << "entry " << i << " = " << bad;
+    }
   }
 }
