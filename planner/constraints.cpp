@@ -128,9 +128,8 @@ int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, 
   };
   // Pairs of samples first: the vehicle mostly flies within a sweep of the obstacles
   // (docking, crater floors), where a larger block's test fails and its halvings repeat
-  // the work (callgrind, instructions of plan(): reconfiguration-acsz real time −4.6 %,
-  // crater-acsz −2.9 %, crater-t10 −15 % against blocks of 8; the leaves, hence the
-  // hits, are the same).
+  // the work. The leaves, hence the hits, do not depend on it (docs/engine.md, "Collision
+  // sweep", gives the instruction counts for blocks of 1, 2, 4 and 8).
   constexpr int kBlock = 2;
   for (int k0 = 0; k0 < n; k0 += kBlock) {
     test(test, k0, std::min(n - 1, k0 + kBlock - 1));

@@ -392,19 +392,20 @@ double restToRestInverse(double s) {
 class SplinePathFit {
  public:
   explicit SplinePathFit(const TrajectoryGenerator& gen)
-      : m_(gen.options().waypoints), J_(kFitPointsPerSegment * (m_ + 1)) {
+      : J_(kFitPointsPerSegment * (gen.options().waypoints + 1)) {
+    const int m = gen.options().waypoints;
     const double T = gen.options().horizon;
     const BoundaryConditions& b = gen.boundary();
     const PositionSplineModel& model = gen.positionModel();
-    basis_.resize(J_ - 1, m_);
+    basis_.resize(J_ - 1, m);
     offset_.resize(J_ - 1, 3);
-    const Eigen::Matrix3Xd zero = Eigen::Matrix3Xd::Zero(3, m_);
+    const Eigen::Matrix3Xd zero = Eigen::Matrix3Xd::Zero(3, m);
     PositionCurve c0;
     model.fit(b.start.x, b.start.v, zero, b.goalPosition, b.goalVelocity, c0);
     for (int j = 1; j < J_; ++j) {
       offset_.row(j - 1) = c0.eval(T * j / J_).transpose();
     }
-    for (int i = 0; i < m_; ++i) {
+    for (int i = 0; i < m; ++i) {
       Eigen::Matrix3Xd unit = zero;
       unit(0, i) = 1.0;
       PositionCurve ci;
@@ -436,7 +437,7 @@ class SplinePathFit {
   }
 
  private:
-  int m_, J_;
+  int J_;
   Eigen::MatrixXd basis_;
   Eigen::MatrixX3d offset_;
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr_;
