@@ -99,6 +99,26 @@ int ConstraintScorer::collisions(const SampledTrajectory& trajectory,
                          attitude_ == Attitude::Known ? accel_.angular : 0.0);
 }
 
+namespace {
+
+// How far any vehicle point can move in time s from a state moving at (v, ω): s(‖v‖ +
+// ‖ω‖r) + s²/2 (a_max + ω̇_max r), r the rotation radius.
+double sweepRadius(const State& state, double s, double r, double aMax, double alphaMax) {
+  return s * (state.v.norm() + state.w.norm() * r) + 0.5 * s * s * (aMax + alphaMax * r);
+}
+
+}  // namespace
+
+bool ConstraintScorer::sampleCollides(const TrajectoryPoint& p, double halfGap,
+                                      double maxLinearAcceleration) const {
+  const CollisionQuery& world = *problem_.collision;
+  const double alphaMax = attitude_ == Attitude::Known ? accel_.angular : 0.0;
+  const double sweep =
+      sweepRadius(p.state, halfGap, world.rotationRadius(), maxLinearAcceleration, alphaMax);
+  return world.intersects(p.state.R, p.state.x,
+                          problem_.constraints.clearance + sphereMargin_ + sweep);
+}
+
 int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, double clearance,
                     double aMax, double alphaMax) {
   const double r = world.rotationRadius();
@@ -114,8 +134,7 @@ int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, 
     const double before = k0 > 0 ? 0.5 * (traj.points[k0].t - traj.points[k0 - 1].t) : 0.0;
     const double after = k1 < n - 1 ? 0.5 * (traj.points[k1 + 1].t - traj.points[k1].t) : 0.0;
     const double s = std::max(p.t - traj.points[k0].t + before, traj.points[k1].t - p.t + after);
-    const double sweep =
-        s * (p.state.v.norm() + p.state.w.norm() * r) + 0.5 * s * s * (aMax + alphaMax * r);
+    const double sweep = sweepRadius(p.state, s, r, aMax, alphaMax);
     if (!world.intersects(p.state.R, p.state.x, clearance + sweep)) {
       return;
     }
@@ -129,10 +148,10 @@ int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, 
   // Pairs of samples first: the vehicle mostly flies within a sweep of the obstacles
   // (docking, crater floors), where a larger block's test fails and its halvings repeat
   // the work. The leaves, hence the hits, do not depend on it (docs/engine.md, "Collision
-  // sweep", gives the instruction counts for blocks of 1, 2, 4 and 8).
-  constexpr int kBlock = 2;
-  for (int k0 = 0; k0 < n; k0 += kBlock) {
-    test(test, k0, std::min(n - 1, k0 + kBlock - 1));
+  // sweep", gives the instruction counts for blocks of 1, 2, 4 and 8), but the screen's
+  // test (sampleCollides) relies on pairs.
+  for (int k0 = 0; k0 < n; k0 += kCollisionBlock) {
+    test(test, k0, std::min(n - 1, k0 + kCollisionBlock - 1));
   }
   return hits;
 }

@@ -25,6 +25,9 @@ struct AccelerationBounds {
 AccelerationBounds accelerationBounds(const Vehicle& vehicle, const ThrusterLayout& layout,
                                       double maxRate);
 
+/// Samples per block of countCollisions' first tests.
+inline constexpr int kCollisionBlock = 2;
+
 /// Conservative collision check of a sampled trajectory (the paper samples every h with
 /// PQP; here the gaps between samples are covered too). Between samples, every vehicle
 /// point stays within δ_k = (h/2)(‖v_k‖ + ‖ω_k‖r) + (h²/8)(a_max + ω̇_max r) of its
@@ -35,6 +38,8 @@ AccelerationBounds accelerationBounds(const Vehicle& vehicle, const ThrusterLayo
 /// provided the controls stay within the layout's bounds (which feasibility requires).
 /// Coarse-to-fine: a block of samples is first tested as one pose grown by the block's
 /// sweep, and split only when that test hits. Returns the number of intersecting samples.
+/// The first blocks are the pairs of samples [0, 1], [2, 3], … (kCollisionBlock), each
+/// tested at its first sample.
 int countCollisions(const CollisionQuery& world, const SampledTrajectory& trajectory,
                     double clearance, double maxLinearAcceleration, double maxAngularAcceleration);
 
@@ -92,6 +97,14 @@ class ConstraintScorer {
   /// `maxLinearAcceleration` (sweepAcceleration of the plan's first state) and ω̇_max from
   /// acceleration() (for an unknown attitude: the sphere, ω̇_max = 0).
   int collisions(const SampledTrajectory& trajectory, double maxLinearAcceleration) const;
+
+  /// The swept check's test of one control sample `p` whose neighbours on the grid are
+  /// at most 2·halfGap away: the vehicle box at p grown by the clearance plus the sweep
+  /// over halfGap (countCollisions). With halfGap the control step's half, a_max at most
+  /// the plan's and p at an even index of the grid, true means collisions() counts a hit
+  /// there: its pair of samples starting at p is tested at p with a larger growth, and
+  /// then p itself with this one. Requires an obstacle world.
+  bool sampleCollides(const TrajectoryPoint& p, double halfGap, double maxLinearAcceleration) const;
 
  private:
   const PlanningProblem& problem_;

@@ -69,19 +69,25 @@ Metrics piecewiseMetrics(const TrajectoryGenerator& gen, const PlanPieces& pp) {
 }
 
 // Screening (docs/engine.md, Planning): screen() evaluates a sample on every
-// kScreenStride-th control sample of each piece (and its last one), with the exact
-// (ungrown) collision query at every kScreenCollisionStride-th of those poses but not the
-// swept check. Those samples are a subset of the full grid with the same values, so a
-// bound broken there, or a pose within the clearance of an obstacle, is broken on the full
-// grid: the sample is infeasible, and its screened violation (the fractions and worst
-// excesses over the screened samples) ranks it among the infeasible ones. A sample that
-// passes the screen is provisional, with the screened cost; the optimizer calls
-// evaluate() (the full grid with the swept collision check) for those that can still
-// enter the elite. Feasibility and the cost of every feasible sample are those of the full
-// evaluation. (Stride 16 ranks as well as stride 8 since the detour bends are timed, with
-// 20 % fewer instructions; docs/engine.md gives the numbers.)
+// kScreenStride-th control sample of each piece (and its last one), with a collision test
+// at every kScreenCollisionStride-th of those poses but not the swept check. Those samples
+// are a subset of the full grid with the same values, so a bound broken there is broken on
+// the full grid, and so is the collision test: in the thrust phase (at even indices of its
+// grid) it is the swept check's own test of that sample (ConstraintScorer::sampleCollides,
+// with the screened peak speed's a_max, at most the full plan's); elsewhere the pose
+// within the clearance of an obstacle (the exact query, not grown). A sample broken there
+// is infeasible, and its screened violation (the fractions and worst excesses over the
+// screened samples) ranks it among the infeasible ones. A sample that passes the screen
+// is provisional, with the screened cost; the optimizer calls evaluate() (the full grid
+// with the swept check) for those that can still enter the elite. Feasibility and the
+// cost of every feasible sample are those of the full evaluation. (Stride 16 ranks as
+// well as stride 8 since the detour bends are timed, with 20 % fewer instructions;
+// docs/engine.md gives the numbers.)
 constexpr int kScreenStride = 16;
-// Every this many screened poses get the exact collision query (every 32nd control sample).
+// The swept check tests each pair of samples [k, k + 1] (k even) first, at k.
+static_assert(kCollisionBlock == 2 && kScreenStride % 2 == 0,
+              "screened samples must be where the swept check's blocks are tested");
+// Every this many screened poses get the collision test (every 32nd control sample).
 constexpr std::size_t kScreenCollisionStride = 2;
 
 class WaypointEvaluator final : public SampleEvaluator {
@@ -94,29 +100,37 @@ class WaypointEvaluator final : public SampleEvaluator {
     chart_.decode(z, positions_, attitudes_);
     gen_.generate(positions_, attitudes_, motion_, traj_, kScreenStride);
     const PlanPieces coarse = pieces(kScreenStride);
-    Evaluation e = score(problem_, gen_, coarse, piecewiseMetrics(gen_, coarse), scorer_, false);
-    // A screened pose closer than the clearance to an obstacle (the exact boolean query,
-    // not grown by any sweep) is a collision of the full plan too: infeasible without the
-    // full evaluation, with the fraction of screened poses in contact plus 1 as its
-    // estimate. Queried also when another bound is broken, so that among infeasible
-    // samples a colliding one ranks after one that only breaks a bound: the optimizer's
-    // fallback then leads away from the obstacles, not through them (count-only bounds
-    // such as the allocation tie at a fraction of the points, and the cheaper path
-    // through an obstacle used to win the tie; seeds 1–100 of the real-time setting:
-    // 1 run without a plan instead of 4).
+    const Metrics metrics = piecewiseMetrics(gen_, coarse);
+    Evaluation e = score(problem_, gen_, coarse, metrics, scorer_, false);
+    // A screened pose that fails its collision test is a collision of the full plan too:
+    // infeasible without the full evaluation, with the fraction of tested poses in contact
+    // plus 1 as its estimate. Tested also when another bound is broken, so that among
+    // infeasible samples a colliding one ranks after one that only breaks a bound: the
+    // optimizer's fallback then leads away from the obstacles, not through them
+    // (count-only bounds such as the allocation tie at a fraction of the points, and the
+    // cheaper path through an obstacle used to win the tie; seeds 1–100 of the real-time
+    // setting: 1 run without a plan instead of 4).
     if (problem_.collision) {
       const double clearance = problem_.constraints.clearance;
+      const double aMax =
+          scorer_.sweepAcceleration(coarse.pieces[0]->points.front().state, metrics.peakSpeed);
+      const double halfStep = 0.5 * gen_.options().controlStep;
       int hits = 0, tested = 0;
       for (int i = 0; i < coarse.count; ++i) {
-        const auto& points = coarse.pieces[static_cast<std::size_t>(i)]->points;
+        const SampledTrajectory* piece = coarse.pieces[static_cast<std::size_t>(i)];
+        const auto& points = piece->points;
         for (std::size_t k = 0; k < points.size(); k += kScreenCollisionStride) {
-          if (points[k].singular) {
+          const TrajectoryPoint& pt = points[k];
+          if (pt.singular) {
             continue;  // the attitude there is a stand-in (and the sample infeasible anyway)
           }
           ++tested;
-          hits += problem_.collision->intersects(points[k].state.R, points[k].state.x, clearance)
-                      ? 1
-                      : 0;
+          // The thrust phase's last sample, at T, may be closer than h to the one before.
+          const bool swept = piece == &traj_ && k + 1 < points.size();
+          const bool hit = swept
+                               ? scorer_.sampleCollides(pt, halfStep, aMax)
+                               : problem_.collision->intersects(pt.state.R, pt.state.x, clearance);
+          hits += hit ? 1 : 0;
         }
       }
       if (hits > 0) {  // hits > 0 implies tested > 0

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <random>
 
@@ -177,6 +179,42 @@ TEST(Planning, ObstaclesAreNeverMissedBetweenSamples) {
   const Spheres far(cp::Vehicle{}.size, {{Vector3d(0.5, 2.0, 0.0), 0.1}});
   EXPECT_EQ(cp::countCollisions(far, traj, 0.02, 1e-3, 1e-3), 0);
   EXPECT_LE(far.queries.load(), static_cast<long>(traj.points.size()));
+}
+
+TEST(Planning, ASampleTheScreenFindsInCollisionIsAHitOfTheSweptCheck) {
+  // The screen rejects a sample when a screened pose (an even index of the control grid)
+  // fails the swept check's own test of that pose (ConstraintScorer::sampleCollides, half
+  // a control step of sweep): the full check must then count a hit, also where the pose is
+  // clear of the obstacle by more than the clearance (inside the sweep's band).
+  cp::PlanningProblem p = reconfiguration(cp::ThrusterLayout::t10());
+  const cp::TrajectoryGenerator gen(p.vehicle, p.environment, p.layout, p.boundary, p.generator);
+  Eigen::Matrix3Xd wp;
+  std::vector<Matrix3d> att;
+  gen.straightLineWaypoints(wp, att);
+  cp::Motion motion;
+  cp::SampledTrajectory traj;
+  gen.generate(wp, att, motion, traj);
+  double peak = 0.0;
+  for (const auto& pt : traj.points)
+    peak = std::max(peak, pt.state.v.norm());
+  const double halfStep = 0.5 * p.generator.controlStep;
+  int inBand = 0;
+  for (std::size_t k = 16; k + 16 < traj.points.size(); k += 96) {
+    const cp::TrajectoryPoint& pt = traj.points[k];
+    const Vector3d side = pt.state.v.unitOrthogonal();
+    for (double d = 0.05; d < 0.2; d += 0.0025) {
+      auto world = std::make_shared<Spheres>(
+          p.vehicle.size, std::vector<std::pair<Vector3d, double>>{{pt.state.x + d * side, 0.005}});
+      p.collision = world;
+      const cp::ConstraintScorer scorer(p);
+      const double aMax = scorer.sweepAcceleration(traj.points.front().state, peak);
+      if (!scorer.sampleCollides(pt, halfStep, aMax))
+        continue;
+      EXPECT_GT(scorer.collisions(traj, aMax), 0) << "sample " << k << ", obstacle at " << d;
+      inBand += world->intersects(pt.state.R, pt.state.x, p.constraints.clearance) ? 0 : 1;
+    }
+  }
+  EXPECT_GT(inBand, 0);  // the test reached poses only the sweep makes collide
 }
 
 TEST(Planning, StartOrGoalInsideAnObstacleIsRejectedWithTheField) {
