@@ -297,6 +297,11 @@ std::vector<OutputFile> planFiles(const scene::Scenario& s, const planner::Plan&
   j["seeding"] = {{"method", planner::toString(s.planner.seeding)},
                   {"paths", plan.seedPaths},
                   {"seconds", plan.seedingSeconds}};
+  j["descent"] = {{"steps", plan.descentSteps},
+                  {"optimizer_cost", std::isfinite(plan.descentCostBefore)
+                                         ? nlohmann::ordered_json(plan.descentCostBefore)
+                                         : nlohmann::ordered_json(nullptr)},
+                  {"seconds", plan.descentSeconds}};
   j["scenario"] = scene::toJsonValue(s, o.outDir);
   const planner::Metrics& m = plan.metrics;
   j["metrics"] = {
@@ -476,6 +481,10 @@ int runPlan(const PlanOptions& o) {
 
   std::printf("\n%s after %zu iterations: cost %.6g\n", planner::toString(plan.status),
               plan.iterations.size(), plan.cost);
+  if (plan.descentSteps > 0) {
+    std::printf("  local descent: %d step(s) from the optimizer's cost %.6g, %.1f ms\n",
+                plan.descentSteps, plan.descentCostBefore, 1e3 * plan.descentSeconds);
+  }
   if (s.planner.seeding == planner::SeedingMethod::RrtStar) {
     std::printf("  seeding: RRT* found %d of %d path(s) in %.2f s\n", plan.seedPaths,
                 s.planner.seedingPaths, plan.seedingSeconds);

@@ -23,6 +23,14 @@ class CollisionQuery {
   virtual bool intersects(const Eigen::Matrix3d& R, const Eigen::Vector3d& x,
                           double margin) const = 0;
 
+  /// The least margin m ∈ [0, cap] at which intersects(R, x, m) holds, or cap when it does
+  /// not hold at cap (cap ≥ 0): how much the vehicle box at (R, x) can grow before it
+  /// touches an obstacle. 0 when it intersects as it is. By default a bisection on
+  /// intersects() to 10⁻⁷ m (at most 30 queries); implementations with a closed form
+  /// override it. Throws like intersects().
+  virtual double contactMargin(const Eigen::Matrix3d& R, const Eigen::Vector3d& x,
+                               double cap) const;
+
   /// Radius of a sphere about the body origin that contains the vehicle, m. Bounds the
   /// speed of any vehicle point by ‖ẋ‖ + ‖ω‖·boundingRadius().
   virtual double boundingRadius() const = 0;

@@ -109,14 +109,24 @@ double sweepRadius(const State& state, double s, double r, double aMax, double a
 
 }  // namespace
 
+double ConstraintScorer::sampleGrowth(const TrajectoryPoint& p, double halfGap,
+                                      double maxLinearAcceleration) const {
+  const double alphaMax = attitude_ == Attitude::Known ? accel_.angular : 0.0;
+  return problem_.constraints.clearance + sphereMargin_ +
+         sweepRadius(p.state, halfGap, problem_.collision->rotationRadius(), maxLinearAcceleration,
+                     alphaMax);
+}
+
 bool ConstraintScorer::sampleCollides(const TrajectoryPoint& p, double halfGap,
                                       double maxLinearAcceleration) const {
-  const CollisionQuery& world = *problem_.collision;
-  const double alphaMax = attitude_ == Attitude::Known ? accel_.angular : 0.0;
-  const double sweep =
-      sweepRadius(p.state, halfGap, world.rotationRadius(), maxLinearAcceleration, alphaMax);
-  return world.intersects(p.state.R, p.state.x,
-                          problem_.constraints.clearance + sphereMargin_ + sweep);
+  return problem_.collision->intersects(p.state.R, p.state.x,
+                                        sampleGrowth(p, halfGap, maxLinearAcceleration));
+}
+
+double ConstraintScorer::sampleMargin(const TrajectoryPoint& p, double halfGap,
+                                      double maxLinearAcceleration, double cap) const {
+  const double growth = sampleGrowth(p, halfGap, maxLinearAcceleration);
+  return problem_.collision->contactMargin(p.state.R, p.state.x, growth + cap) - growth;
 }
 
 int countCollisions(const CollisionQuery& world, const SampledTrajectory& traj, double clearance,

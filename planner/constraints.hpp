@@ -105,8 +105,16 @@ class ConstraintScorer {
   /// there: its pair of samples starting at p is tested at p with a larger growth, and
   /// then p itself with this one. Requires an obstacle world.
   bool sampleCollides(const TrajectoryPoint& p, double halfGap, double maxLinearAcceleration) const;
+  /// How much more than sampleCollides' growth the box at p can grow before it touches an
+  /// obstacle, capped at `cap` (CollisionQuery::contactMargin less that growth): negative
+  /// where sampleCollides holds. The local descent keeps it from falling below zero.
+  double sampleMargin(const TrajectoryPoint& p, double halfGap, double maxLinearAcceleration,
+                      double cap) const;
 
  private:
+  // The growth sampleCollides tests: clearance, the sphere's margin and the sweep.
+  double sampleGrowth(const TrajectoryPoint& p, double halfGap, double maxLinearAcceleration) const;
+
   const PlanningProblem& problem_;
   Attitude attitude_;
   double maxRate_;

@@ -19,6 +19,7 @@
 #include "planner/constraints.hpp"
 #include "planner/errors.hpp"
 #include "planner/geometric_seed.hpp"
+#include "planner/local_descent.hpp"
 #include "planner/planar.hpp"
 #include "planner/so3.hpp"
 #include "planner/spline.hpp"
@@ -244,6 +245,95 @@ class WaypointEvaluator final : public SampleEvaluator {
   SampledTrajectory traj_;
   PhaseCurves curves_;
   SampledTrajectory start_, end_;
+};
+
+// The local descent's view of a waypoint sample (local_descent.hpp): its screen and full
+// evaluation, and as the margin the swept check's test of each control sample of the
+// thrust phase (ConstraintScorer::sampleMargin, half a control step of sweep), with the
+// a_max of the descent's start. The least margin is searched on the screened samples and,
+// between the screened samples next to it, on every control sample (the end slews are
+// left to the full evaluation).
+class WaypointDescent final : public DescentEvaluator {
+ public:
+  WaypointDescent(const PlanningProblem& p, const WaypointChart& chart,
+                  const TrajectoryGenerator& g, const AttitudePhases& phases,
+                  const Eigen::VectorXd& start)
+      : problem_(p),
+        evaluator_(p, chart, g, phases),
+        scorer_(p),
+        halfStep_(0.5 * g.options().controlStep) {
+    if (problem_.collision) {
+      evaluator_.screen(start);
+      double peak = 0.0;
+      for (const TrajectoryPoint& pt : evaluator_.thrustPhase().points) {
+        peak = std::max(peak, pt.state.v.norm());
+      }
+      aMax_ = scorer_.sweepAcceleration(evaluator_.thrustPhase().points.front().state, peak);
+    }
+  }
+
+  Evaluation screen(const Eigen::VectorXd& z) override { return evaluator_.screen(z); }
+  Evaluation evaluate(const Eigen::VectorXd& z) override { return evaluator_.evaluate(z); }
+
+  double criticalMargins(double band, std::vector<double>& keys,
+                         std::vector<double>& margins) override {
+    keys.clear();
+    margins.clear();
+    if (!problem_.collision) {
+      return std::numeric_limits<double>::infinity();
+    }
+    const auto& pts = evaluator_.thrustPhase().points;
+    coarse_.resize(pts.size());
+    for (std::size_t q = 0; q < pts.size(); ++q) {
+      coarse_[q] = margin(pts[q]);
+    }
+    const double least = *std::min_element(coarse_.begin(), coarse_.end());
+    times_.clear();
+    values_.clear();
+    const double h = 2.0 * halfStep_;
+    for (std::size_t q = 0; q < pts.size(); ++q) {
+      times_.push_back(pts[q].t);
+      values_.push_back(coarse_[q]);
+      if (q + 1 < pts.size() && std::min(coarse_[q], coarse_[q + 1]) < least + band) {
+        for (double t = pts[q].t + h; t < pts[q + 1].t - 0.5 * h; t += h) {
+          times_.push_back(t);
+          values_.push_back(margin(evaluator_.motion().at(t)));
+        }
+      }
+    }
+    const double fineLeast = *std::min_element(values_.begin(), values_.end());
+    for (std::size_t q = 0; q < values_.size(); ++q) {
+      const bool minimum = (q == 0 || values_[q] <= values_[q - 1]) &&
+                           (q + 1 == values_.size() || values_[q] <= values_[q + 1]);
+      if (minimum && values_[q] < fineLeast + band) {
+        keys.push_back(times_[q]);
+        margins.push_back(values_[q]);
+      }
+    }
+    return fineLeast;
+  }
+
+  void marginsAt(const std::vector<double>& keys, std::vector<double>& margins) override {
+    margins.resize(keys.size());
+    for (std::size_t q = 0; q < keys.size(); ++q) {
+      margins[q] = margin(evaluator_.motion().at(keys[q]));
+    }
+  }
+
+ private:
+  // Margins above this are not told apart (m).
+  static constexpr double kMarginCap = 0.1;
+
+  double margin(const TrajectoryPoint& p) const {
+    return scorer_.sampleMargin(p, halfStep_, aMax_, kMarginCap);
+  }
+
+  const PlanningProblem& problem_;
+  WaypointEvaluator evaluator_;
+  ConstraintScorer scorer_;
+  double halfStep_;
+  double aMax_ = 0.0;
+  std::vector<double> coarse_, times_, values_;
 };
 
 // Appends `piece` to `out` with its times shifted by `offset`, without its last point
@@ -806,6 +896,29 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     out.optimizerStatus = result.status;
     out.iterations = std::move(result.statistics);
     bestZ = std::move(result.bestZ);
+    // Local descent from the best sample, scaled by the final component nearest to it
+    // (docs/engine.md, "Local descent").
+    if (bestZ.size() > 0 && result.best.feasible() && problem.descent.maxSteps > 0 &&
+        !stop.stop_requested()) {
+      int nearest = 0;
+      for (int k = 1; k < result.mixture.components(); ++k) {
+        if (std::log(result.mixture.weight(k)) + result.mixture.componentLogPdf(k, bestZ) >
+            std::log(result.mixture.weight(nearest)) +
+                result.mixture.componentLogPdf(nearest, bestZ)) {
+          nearest = k;
+        }
+      }
+      const auto descentStarted = std::chrono::steady_clock::now();
+      WaypointDescent descent(problem, chart, *gen, *phases, bestZ);
+      const DescentResult d =
+          descend(descent, bestZ, result.best, result.mixture.choleskyFactor(nearest),
+                  problem.descent, stop);
+      out.descentSteps = d.steps;
+      out.descentCostBefore = result.best.cost;
+      out.descentSeconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - descentStarted).count();
+      bestZ = d.z;
+    }
   } else {
     // Free horizon: alternate between the waypoints at a fixed T (a cross-entropy stage,
     // warm-started from the previous stage's distribution) and T for fixed waypoints (a

@@ -11,6 +11,7 @@
 #include "planner/collision.hpp"
 #include "planner/cross_entropy.hpp"
 #include "planner/inversion.hpp"
+#include "planner/local_descent.hpp"
 #include "planner/metrics.hpp"
 #include "planner/planned_motion.hpp"
 
@@ -88,6 +89,10 @@ struct PlanningProblem {
   /// within the budget: the broad Gaussian alone. Spline planners only (not planar,
   /// not burn–coast: validate() names "planner.seeding").
   SeedingSettings seeding;
+  /// The local descent from the optimizer's best sample (planner/local_descent.hpp):
+  /// spline planners with a fixed horizon; maxSteps = 0 turns it off. validate() names
+  /// "planner.descent_steps".
+  DescentSettings descent;
   /// Standard deviation of the initial waypoint distribution, m (Algorithm 1 step 2); 0:
   /// half the larger of 0.5 m and the start–goal distance, so that the ±2σ region covers
   /// the workspace between and around them.
@@ -145,6 +150,11 @@ struct Plan {
   std::vector<CrossEntropyStatistics> iterations;
   int seedPaths = 0;            ///< RRT* paths that seeded p_0 (PlanningProblem::seeding)
   double seedingSeconds = 0.0;  ///< wall time of the RRT* runs and their fits
+  /// The local descent (PlanningProblem::descent): its steps (0 when it did not run) and
+  /// the optimizer's best cost it started from (+∞ when it did not run); `cost` is after it.
+  int descentSteps = 0;
+  double descentCostBefore = std::numeric_limits<double>::infinity();
+  double descentSeconds = 0.0;  ///< its wall time
 };
 
 /// Throws InvalidInput "start.position" / "goal.position" when the vehicle at the start

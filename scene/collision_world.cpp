@@ -341,6 +341,37 @@ bool boxesOverlap(const Vector3d& ha, const Matrix3d& Ra, const Vector3d& xa, co
   return true;
 }
 
+// The least margin m at which boxesOverlap(ha + m, Ra, xa, hb, Rb, xb) holds: on each of
+// the 15 axes L the grown box's projected radius grows by m·Σᵢ|aᵢ·L| (aᵢ its axes), so the
+// boxes stay apart along L while m < (|t·L| − r_A − r_B) / Σᵢ|aᵢ·L|, and they overlap once
+// m reaches the largest of these. The same expressions as boxesOverlap (with kParallel),
+// so the answer agrees with it to rounding. Negative when they overlap at m = 0.
+double boxesContactMargin(const Vector3d& ha, const Matrix3d& Ra, const Vector3d& xa,
+                          const Vector3d& hb, const Matrix3d& Rb, const Vector3d& xb) {
+  constexpr double kParallel = 1e-12;
+  const Matrix3d R = Ra.transpose() * Rb;
+  const Vector3d t = Ra.transpose() * (xb - xa);
+  const Matrix3d A = R.cwiseAbs().array() + kParallel;
+  double m = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 3; ++i) {  // A's face normals: the growth is m itself
+    m = std::max(m, std::abs(t[i]) - ha[i] - hb.dot(A.row(i)));
+  }
+  for (int j = 0; j < 3; ++j) {  // B's face normals
+    m = std::max(m, (std::abs(t.dot(R.col(j))) - ha.dot(A.col(j)) - hb[j]) / A.col(j).sum());
+  }
+  for (int i = 0; i < 3; ++i) {  // edge pairs: axis a_i × b_j
+    const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+    for (int j = 0; j < 3; ++j) {
+      const int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+      const double ra = ha[i1] * A(i2, j) + ha[i2] * A(i1, j);
+      const double rb = hb[j1] * A(i, j2) + hb[j2] * A(i, j1);
+      m = std::max(
+          m, (std::abs(t[i2] * R(i1, j) - t[i1] * R(i2, j)) - ra - rb) / (A(i2, j) + A(i1, j)));
+    }
+  }
+  return m;
+}
+
 // Signed distance between boxes A (half extents ha, pose Ra, xa) and B.
 // Overlapping: minus the penetration depth, the smallest overlap over the 15 separating
 // axes (these contain all face normals of the Minkowski difference, so it is exact).
@@ -768,6 +799,32 @@ bool CollisionWorld::intersects(const Eigen::Matrix3d& R, const Eigen::Vector3d&
     }
   }
   return false;
+}
+
+double CollisionWorld::contactMargin(const Eigen::Matrix3d& R, const Eigen::Vector3d& x,
+                                     double cap) const {
+  Impl::checkPose(R, x);
+  planner::requireNonNegative(cap, "cap");
+  double margin = cap;
+  const double rg = (impl_->half.array() + cap).matrix().norm();
+  bool others = false;  // a sphere or mesh within reach
+  for (const Obstacle& o : impl_->obstacles) {
+    const double reach = o.radius + rg;
+    if ((x - o.center).squaredNorm() > reach * reach) {
+      continue;
+    }
+    if (o.kind == Kind::Box) {
+      margin = std::min(margin, std::max(0.0, boxesContactMargin(impl_->half, R, x, o.half,
+                                                                 o.rotation, o.position)));
+    } else {
+      others = true;
+    }
+  }
+  if (others && margin > 0.0 && intersects(R, x, margin)) {
+    // The boxes stay apart below `margin`: the interface's bisection finds the others'.
+    margin = planner::CollisionQuery::contactMargin(R, x, margin);
+  }
+  return margin;
 }
 
 double CollisionWorld::boundingRadius() const {

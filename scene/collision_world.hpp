@@ -84,6 +84,13 @@ class CollisionWorld final : public planner::CollisionQuery {
   /// clearance > margin.
   bool intersects(const Eigen::Matrix3d& R, const Eigen::Vector3d& x, double margin) const override;
 
+  /// The least margin at which intersects() holds, capped at `cap` (CollisionQuery): for
+  /// boxes in closed form (the separating-axis test's own inequalities, solved for the
+  /// margin), for spheres and meshes by the interface's bisection. Throws like
+  /// intersects() (and InvalidInput naming "cap" when cap < 0 or not finite).
+  double contactMargin(const Eigen::Matrix3d& R, const Eigen::Vector3d& x,
+                       double cap) const override;
+
   /// Half the diagonal of the vehicle box.
   double boundingRadius() const override;
 

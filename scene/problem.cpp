@@ -100,6 +100,7 @@ ScenarioProblem makePlanningProblem(const Scenario& s) {
   p.seeding.method = s.planner.seeding;
   p.seeding.iterations = s.planner.seedingIterations;
   p.seeding.paths = s.planner.seedingPaths;
+  p.descent.maxSteps = s.planner.descentSteps;
   if (p.freeHorizon) {
     // The range's own rules are checked on load; whether it holds a whole number of
     // control steps is the planner's: report it with the file, as a scenario error.

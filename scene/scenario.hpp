@@ -149,6 +149,8 @@ struct PlannerSpec {
   planner::SeedingMethod seeding = planner::SeedingMethod::None;
   int seedingIterations = 1500;  ///< RRT* iterations per path, ≥ 1
   int seedingPaths = 1;          ///< RRT* paths, 1…16
+  /// Steps of the local descent after the optimizer (planner::DescentSettings), ≥ 0.
+  int descentSteps = planner::DescentSettings{}.maxSteps;
 
   /// The optimizer's settings: the one mapping from the scenario's names to the engine's
   /// (iterations → maxIterations; minElite, not a scenario setting, is the engine's

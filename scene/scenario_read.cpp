@@ -766,6 +766,7 @@ PlannerSpec readPlanner(Context& c, const json& j) {
   }
   p.seedingIterations = o.integer("seeding_iterations", p.seedingIterations);
   p.seedingPaths = o.integer("seeding_paths", p.seedingPaths);
+  p.descentSteps = o.integer("descent_steps", p.descentSteps);
   o.finish();
   return p;  // the values' rules: scene::validate
 }

@@ -199,6 +199,10 @@ void checkPlanner(Checker& k, const PlannerSpec& p) {
         seed.validate();
       },
       "", {});
+  if (p.descentSteps < 0) {
+    k.add("planner.descent_steps",
+          "expected an integer ≥ 0, found " + std::to_string(p.descentSteps));
+  }
 }
 
 // Planar mode: the obstacles must have a footprint, start and goal must lie on the table,

@@ -285,6 +285,7 @@ nlohmann::ordered_json toJsonValue(const Scenario& s, const std::string& relativ
   p["seeding"] = planner::toString(s.planner.seeding);
   p["seeding_iterations"] = s.planner.seedingIterations;
   p["seeding_paths"] = s.planner.seedingPaths;
+  p["descent_steps"] = s.planner.descentSteps;
   j["planner"] = p;
   if (s.airTable) {
     const AirTableSpec& a = *s.airTable;

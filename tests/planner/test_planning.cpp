@@ -140,6 +140,29 @@ TEST(Planning, T10PlansWithFuelCost) {
   EXPECT_NEAR(plan.cost, plan.metrics.fuel, 1e-12);
 }
 
+TEST(Planning, TheLocalDescentOnlyImprovesTheOptimizersBestAndKeepsItFeasible) {
+  // The descent runs after the optimizer: off, the plan is the optimizer's best; on, the
+  // same optimizer run ends lower, and the plan stays feasible (bounds, clearance).
+  cp::PlanningProblem p = reconfiguration(cp::ThrusterLayout::acsPlusZ());
+  p.descent.maxSteps = 0;
+  const cp::Plan off = cp::plan(p);
+  ASSERT_EQ(off.status, cp::PlanStatus::Planned);
+  EXPECT_EQ(off.descentSteps, 0);
+  p.descent.maxSteps = 14;
+  const cp::Plan on = cp::plan(p);
+  ASSERT_EQ(on.status, cp::PlanStatus::Planned);
+  EXPECT_GT(on.descentSteps, 0);
+  EXPECT_LE(on.descentSteps, 14);
+  EXPECT_EQ(on.descentCostBefore, off.cost);
+  EXPECT_EQ(on.iterations.back().bestCost, off.iterations.back().bestCost);
+  EXPECT_LT(on.cost, 0.99 * off.cost) << on.cost << " vs " << off.cost;
+  EXPECT_TRUE(on.metrics.withinBounds());
+  EXPECT_GE(on.minClearance, p.constraints.clearance);
+  EXPECT_LE(on.metrics.peakSpeed, p.constraints.maxSpeed);
+  p.descent.maxSteps = -1;
+  EXPECT_THROW(p.validate(), cp::InvalidInput);
+}
+
 TEST(Planning, SameSeedSamePlanWhateverTheThreadCount) {
   cp::PlanningProblem p = reconfiguration(cp::ThrusterLayout::acsPlusZ());
   p.optimizer.maxIterations = 3;

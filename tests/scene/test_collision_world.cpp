@@ -271,6 +271,52 @@ TEST(CollisionWorld, IntersectsConsistentWithClearance) {
   EXPECT_LT(hits, 1900);
 }
 
+// contactMargin is the threshold of intersects() in the margin: the box grown by a little
+// less does not touch, by a little more it does: 10⁻⁹ m either side for boxes (closed
+// form, to rounding); spheres and meshes by bisection, which returns a margin that does not
+// touch within 10⁻⁷ m of one that does. A pose already in contact gives 0, none within
+// cap gives cap.
+TEST(CollisionWorld, ContactMarginIsWhereIntersectsStarts) {
+  CollisionWorld boxes(kVehicle);
+  boxes.addBox("box", Vector3d(0.5, 1.0, 0.3), Vector3d(0, 0, 0), rot(0.3, Vector3d(1, 2, 3)));
+  boxes.addBox("wall", Vector3d(0.2, 3.0, 1.5), Vector3d(1.2, 0, 0), Matrix3d::Identity());
+  CollisionWorld mixed(kVehicle);
+  mixed.addBox("box", Vector3d(0.5, 1.0, 0.3), Vector3d(0, 0, 0), rot(0.3, Vector3d(1, 2, 3)));
+  mixed.addSphere("ball", 0.3, Vector3d(1.2, 0, 0));
+  mixed.addMesh("rock", loadMesh("fels.3ds", 0.2), Vector3d(0, 1.5, 0),
+                rot(1.0, Vector3d(0, 1, 1)));
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.5, 1.5);
+  const double cap = 0.3;
+  for (const auto* w : {&boxes, &mixed}) {
+    const double tol = w == &boxes ? 1e-9 : 2e-7;
+    int between = 0, touching = 0, far = 0;
+    for (int i = 0; i < 1500; ++i) {
+      const Matrix3d R = i % 3 == 0 ? Matrix3d::Identity() : randomRotation(rng);
+      const Vector3d x(u(rng), u(rng) + 0.7, u(rng));
+      const double m = w->contactMargin(R, x, cap);
+      ASSERT_GE(m, 0.0);
+      ASSERT_LE(m, cap);
+      if (w->intersects(R, x, 0.0)) {
+        EXPECT_EQ(m, 0.0) << i;
+        ++touching;
+      } else if (m == cap) {
+        EXPECT_FALSE(w->intersects(R, x, cap)) << i;
+        ++far;
+      } else {
+        EXPECT_TRUE(w->intersects(R, x, m + tol)) << i << " margin " << m;
+        EXPECT_FALSE(w->intersects(R, x, std::max(0.0, m - 1e-9))) << i << " margin " << m;
+        ++between;
+      }
+    }
+    EXPECT_GT(between, 300);
+    EXPECT_GT(touching, 50);
+    EXPECT_GT(far, 50);
+  }
+  EXPECT_THROW(boxes.contactMargin(Matrix3d::Identity(), Vector3d::Zero(), -1.0),
+               cubeplan::planner::InvalidInput);
+}
+
 // Box obstacles are tested with our own separating-axis test (not FCL's): the same answer
 // as the clearance, also where edges are parallel (axis-aligned and quarter-turned poses,
 // the common case in scenarios, where the nine edge axes degenerate), and across the

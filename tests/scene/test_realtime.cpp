@@ -1,11 +1,11 @@
 // The real-time setting (N = 250, 10 iterations, as `cubeplan-cli bench` runs it) on the
-// default scenario: plans on every seed, with a median cost that the timed detour bends
-// of p_0 and the carried elite bring well below what the plain optimizer reached
-// (docs/engine.md, Planning: median 0.413 over seeds 1–6 with the plain optimizer, 0.180
-// with the former equally spaced bends, 0.096 with the timed ones; the converged
-// N = 1000, 50 iterations is 0.080). Measured over seeds 1–100: every run plans (one
-// failed with the former bends), so the test allows none in twelve and asserts the
-// bounds on every plan.
+// default scenario: plans on every seed, with a median cost within 10 % of the converged
+// one. The timed detour bends of p_0, the carried elite and the local descent bring it
+// there (docs/engine.md, Planning: median 0.413 over seeds 1–6 with the plain optimizer,
+// 0.180 with the former equally spaced bends, 0.096 with the timed ones, 0.085 with the
+// descent; the converged N = 1000, 50 iterations is 0.079 with the descent, 0.080
+// without). Measured over seeds 1–100: every run plans (one failed with the former
+// bends), so the test allows none in twelve and asserts the bounds on every plan.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -43,5 +43,5 @@ TEST(RealTime, TheReconfigurationPlansOnEverySeedNearTheMeasuredMedian) {
                             : 0.5 * (costs[costs.size() / 2 - 1] + costs[costs.size() / 2]);
   // Deterministic for the seeds (whatever the thread count): the bound only guards against
   // a change that loses the improvement, with room for a small drift.
-  EXPECT_LT(median, 0.11);  // measured 0.0976
+  EXPECT_LT(median, 1.1 * 0.0790);  // measured 0.0842 (seeds 1–6: 0.0852)
 }

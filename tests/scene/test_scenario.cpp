@@ -101,7 +101,7 @@ json full() {
     "planner": {"waypoints": 5, "samples": 500, "elite_fraction": 0.2, "iterations": 11,
                 "kl_tolerance": 0.01, "smoothing": 0.5, "components": "adaptive",
                 "max_components": 3, "seed": 18446744073709551615, "threads": 2,
-                "control_step": 0.25}
+                "control_step": 0.25, "descent_steps": 7}
   })");
 }
 
@@ -244,6 +244,7 @@ void expectSame(const Scenario& a, const Scenario& b) {
   EXPECT_EQ(a.planner.seed, b.planner.seed);
   EXPECT_EQ(a.planner.threads, b.planner.threads);
   EXPECT_EQ(a.planner.controlStep, b.planner.controlStep);
+  EXPECT_EQ(a.planner.descentSteps, b.planner.descentSteps);
 }
 
 void writeText(const fs::path& p, const std::string& text) {
@@ -327,6 +328,7 @@ TEST(ScenarioLoad, MinimalFileGetsTheDocumentedDefaults) {
   EXPECT_EQ(s.planner.components, 1);
   EXPECT_EQ(s.planner.seed, 1U);
   EXPECT_EQ(s.planner.controlStep, 0.5);
+  EXPECT_EQ(s.planner.descentSteps, 14);
 }
 
 TEST(ScenarioLoad, FullFileReadsEveryField) {
@@ -379,6 +381,7 @@ TEST(ScenarioLoad, FullFileReadsEveryField) {
   EXPECT_EQ(s.planner.seed, 18446744073709551615ULL);
   EXPECT_EQ(s.planner.threads, 2);
   EXPECT_EQ(s.planner.controlStep, 0.25);
+  EXPECT_EQ(s.planner.descentSteps, 7);
 }
 
 TEST(ScenarioLoad, QuaternionsAreNormalisedAndNullMeansAbsent) {
@@ -695,6 +698,7 @@ TEST(ScenarioErrors, PlannerValuesReuseThePlannerMessages) {
   expectError(planner("elite_fraction", 1.5), "planner.elite_fraction", "must not exceed 1");
   expectError(planner("elite_fraction", 0), "planner.elite_fraction", "must be positive, got 0");
   expectError(planner("iterations", 0), "planner.iterations", "must be at least 1, got 0");
+  expectError(planner("descent_steps", -1), "planner.descent_steps", "expected an integer ≥ 0");
   expectError(planner("kl_tolerance", -1), "planner.kl_tolerance", "must not be negative");
   expectError(planner("smoothing", 0), "planner.smoothing", "must be positive");
   expectError(planner("smoothing", 2), "planner.smoothing", "must not exceed 1");
