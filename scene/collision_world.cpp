@@ -302,28 +302,30 @@ double segmentSegment2(const Vector3d& p1, const Vector3d& q1, const Vector3d& p
   return ((p1 + d1 * s) - (p2 + d2 * t)).squaredNorm();
 }
 
-// Whether boxes A (half extents ha, pose Ra, xa) and B overlap, touching included: the
-// separating-axis test over the 15 candidate axes (both boxes' face normals and the nine
-// edge-direction cross products), with B expressed in A's frame, as in Ericson, Real-Time
-// Collision Detection, §4.4.1. |R| gets kParallel added so that near-parallel edges (a
-// cross product close to zero) cannot separate by rounding: the test errs toward overlap
-// by at most kParallel times the half extents. Used by intersects() instead of FCL's
-// box–box query (about 1 800 instructions a call through its generic dispatch, this
-// about 200; the planner's swept checks and screens call it tens of thousands of times a
-// plan). Same answer as boxBoxSigned() ≤ 0 (test CollisionWorld.IntersectsConsistentWithClearance).
-bool boxesOverlap(const Vector3d& ha, const Matrix3d& Ra, const Vector3d& xa, const Vector3d& hb,
-                  const Matrix3d& Rb, const Vector3d& xb) {
+// The separating-axis test of boxes A (half extents ha, pose Ra, xa) and B over the 15
+// candidate axes L (both boxes' face normals and the nine edge-direction cross products),
+// with B expressed in A's frame, as in Ericson, Real-Time Collision Detection, §4.4.1:
+// calls visit(s, rA, rB, gA) for each, where s = |t·L| is the centres' distance along L,
+// rA and rB the boxes' projected radii and gA = Σᵢ|aᵢ·L| how fast rA grows when A's half
+// extents all grow together; stops when visit returns false (and returns false). |R| gets
+// kParallel added so that near-parallel edges (a cross product close to zero) cannot
+// separate by rounding: the test errs toward overlap by at most kParallel times the half
+// extents.
+template <class Visit>
+bool visitSeparatingAxes(const Vector3d& ha, const Matrix3d& Ra, const Vector3d& xa,
+                         const Vector3d& hb, const Matrix3d& Rb, const Vector3d& xb,
+                         Visit&& visit) {
   constexpr double kParallel = 1e-12;
   const Matrix3d R = Ra.transpose() * Rb;
   const Vector3d t = Ra.transpose() * (xb - xa);
   const Matrix3d A = R.cwiseAbs().array() + kParallel;
   for (int i = 0; i < 3; ++i) {  // A's face normals
-    if (std::abs(t[i]) > ha[i] + hb.dot(A.row(i))) {
+    if (!visit(std::abs(t[i]), ha[i], hb.dot(A.row(i)), 1.0)) {
       return false;
     }
   }
   for (int j = 0; j < 3; ++j) {  // B's face normals
-    if (std::abs(t.dot(R.col(j))) > ha.dot(A.col(j)) + hb[j]) {
+    if (!visit(std::abs(t.dot(R.col(j))), ha.dot(A.col(j)), hb[j], A.col(j).sum())) {
       return false;
     }
   }
@@ -333,7 +335,7 @@ bool boxesOverlap(const Vector3d& ha, const Matrix3d& Ra, const Vector3d& xa, co
       const int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
       const double ra = ha[i1] * A(i2, j) + ha[i2] * A(i1, j);
       const double rb = hb[j1] * A(i, j2) + hb[j2] * A(i, j1);
-      if (std::abs(t[i2] * R(i1, j) - t[i1] * R(i2, j)) > ra + rb) {
+      if (!visit(std::abs(t[i2] * R(i1, j) - t[i1] * R(i2, j)), ra, rb, A(i2, j) + A(i1, j))) {
         return false;
       }
     }
@@ -341,34 +343,29 @@ bool boxesOverlap(const Vector3d& ha, const Matrix3d& Ra, const Vector3d& xa, co
   return true;
 }
 
-// The least margin m at which boxesOverlap(ha + m, Ra, xa, hb, Rb, xb) holds: on each of
-// the 15 axes L the grown box's projected radius grows by m·Σᵢ|aᵢ·L| (aᵢ its axes), so the
-// boxes stay apart along L while m < (|t·L| − r_A − r_B) / Σᵢ|aᵢ·L|, and they overlap once
-// m reaches the largest of these. The same expressions as boxesOverlap (with kParallel),
-// so the answer agrees with it to rounding. Negative when they overlap at m = 0.
+// Whether boxes A and B overlap, touching included: no axis separates them. Used by
+// intersects() instead of FCL's box–box query (about 1 800 instructions a call through
+// its generic dispatch, this about 200; the planner's swept checks and screens call it
+// tens of thousands of times a plan). Same answer as boxBoxSigned() ≤ 0 (test
+// CollisionWorld.IntersectsConsistentWithClearance).
+bool boxesOverlap(const Vector3d& ha, const Matrix3d& Ra, const Vector3d& xa, const Vector3d& hb,
+                  const Matrix3d& Rb, const Vector3d& xb) {
+  return visitSeparatingAxes(ha, Ra, xa, hb, Rb, xb,
+                             [](double s, double rA, double rB, double) { return s <= rA + rB; });
+}
+
+// The least margin m at which boxesOverlap(ha + m, Ra, xa, hb, Rb, xb) holds: along each
+// axis the grown box's radius is rA + m·gA, so the boxes stay apart along it while
+// m < (s − rA − rB) / gA, and they overlap once m reaches the largest of these. The same
+// axes and expressions as boxesOverlap, so the answer agrees with it to rounding.
+// Negative when they overlap at m = 0.
 double boxesContactMargin(const Vector3d& ha, const Matrix3d& Ra, const Vector3d& xa,
                           const Vector3d& hb, const Matrix3d& Rb, const Vector3d& xb) {
-  constexpr double kParallel = 1e-12;
-  const Matrix3d R = Ra.transpose() * Rb;
-  const Vector3d t = Ra.transpose() * (xb - xa);
-  const Matrix3d A = R.cwiseAbs().array() + kParallel;
   double m = -std::numeric_limits<double>::infinity();
-  for (int i = 0; i < 3; ++i) {  // A's face normals: the growth is m itself
-    m = std::max(m, std::abs(t[i]) - ha[i] - hb.dot(A.row(i)));
-  }
-  for (int j = 0; j < 3; ++j) {  // B's face normals
-    m = std::max(m, (std::abs(t.dot(R.col(j))) - ha.dot(A.col(j)) - hb[j]) / A.col(j).sum());
-  }
-  for (int i = 0; i < 3; ++i) {  // edge pairs: axis a_i × b_j
-    const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
-    for (int j = 0; j < 3; ++j) {
-      const int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
-      const double ra = ha[i1] * A(i2, j) + ha[i2] * A(i1, j);
-      const double rb = hb[j1] * A(i, j2) + hb[j2] * A(i, j1);
-      m = std::max(
-          m, (std::abs(t[i2] * R(i1, j) - t[i1] * R(i2, j)) - ra - rb) / (A(i2, j) + A(i1, j)));
-    }
-  }
+  visitSeparatingAxes(ha, Ra, xa, hb, Rb, xb, [&m](double s, double rA, double rB, double gA) {
+    m = std::max(m, (s - rA - rB) / gA);
+    return true;
+  });
   return m;
 }
 

@@ -71,21 +71,26 @@ class Toy final : public cp::DescentEvaluator {
 
 const VectorXd kStart = Vector2d(0.0, -0.5);
 
+// The descent from kStart in the plane's own coordinates, with a band that holds both faces.
+cp::DescentResult descendFromStart(Toy& toy, int steps) {
+  cp::DescentSettings s;
+  s.maxSteps = steps;
+  s.band = 0.5;
+  return cp::descend(toy, kStart, Toy::score(kStart), Eigen::Matrix2d::Identity(), s);
+}
+
 }  // namespace
 
 TEST(LocalDescent, ReachesTheConstrainedMinimumAndKeepsTheBuffer) {
   // The optimum on the face z₀ = 2 is (2, 1), cost 1. The descent slides along the face
   // (the active margin is held) and keeps the buffer: z₀ ≤ 2 − buffer.
   Toy toy;
-  cp::DescentSettings s;
-  s.maxSteps = 40;
-  s.band = 0.5;
-  const cp::Evaluation e0 = Toy::score(kStart);
-  const cp::DescentResult r = cp::descend(toy, kStart, e0, Eigen::Matrix2d::Identity(), s);
+  const cp::DescentResult r = descendFromStart(toy, 40);
+  const double buffer = cp::DescentSettings{}.buffer;
   ASSERT_TRUE(r.best.feasible());
   // From 10.25 at the start to within 10⁻³ of the best the buffer leaves, (1 + buffer)².
-  EXPECT_LT(r.best.cost, std::pow(1.0 + s.buffer, 2) + 1e-3);
-  EXPECT_LE(r.z[0], 2.0 - 0.5 * s.buffer);
+  EXPECT_LT(r.best.cost, std::pow(1.0 + buffer, 2) + 1e-3);
+  EXPECT_LE(r.z[0], 2.0 - 0.5 * buffer);
   EXPECT_NEAR(r.z[1], 1.0, 0.03);
   EXPECT_EQ(r.best.cost, Toy::score(r.z).cost);
   EXPECT_EQ(r.verified, r.accepted);
@@ -110,14 +115,10 @@ TEST(LocalDescent, AStricterFullEvaluationIsBisectedBack) {
   // is an accepted sample that passes, cheaper than the start, found by bisection.
   Toy toy;
   toy.fullLimit = 1.0;
-  cp::DescentSettings s;
-  s.maxSteps = 30;
-  s.band = 0.5;
-  const cp::Evaluation e0 = Toy::score(kStart);
-  const cp::DescentResult r = cp::descend(toy, kStart, e0, Eigen::Matrix2d::Identity(), s);
+  const cp::DescentResult r = descendFromStart(toy, 30);
   ASSERT_TRUE(r.best.feasible());
   EXPECT_LE(r.z[0], 1.0);
-  EXPECT_LT(r.best.cost, e0.cost);
+  EXPECT_LT(r.best.cost, Toy::score(kStart).cost);
   EXPECT_GT(r.verified, 0);
   EXPECT_LT(r.verified, r.accepted);
   // Bisection over the accepted samples: about log₂ of their number.
@@ -150,11 +151,8 @@ TEST(LocalDescent, NothingToDoReturnsTheStart) {
 
 TEST(LocalDescent, Deterministic) {
   Toy a, b;
-  cp::DescentSettings s;
-  s.band = 0.5;
-  const cp::Evaluation e0 = Toy::score(kStart);
-  const cp::DescentResult ra = cp::descend(a, kStart, e0, Eigen::Matrix2d::Identity(), s);
-  const cp::DescentResult rb = cp::descend(b, kStart, e0, Eigen::Matrix2d::Identity(), s);
+  const cp::DescentResult ra = descendFromStart(a, 14);
+  const cp::DescentResult rb = descendFromStart(b, 14);
   EXPECT_EQ(ra.z, rb.z);
   EXPECT_EQ(ra.best.cost, rb.best.cost);
   EXPECT_EQ(a.screens, b.screens);

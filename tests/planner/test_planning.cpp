@@ -73,6 +73,18 @@ cp::PlanningProblem reconfiguration(const cp::ThrusterLayout& layout) {
   return p;
 }
 
+// The trajectory of p's straight-line waypoints, sampled on the full grid.
+cp::SampledTrajectory straightLine(const cp::PlanningProblem& p) {
+  const cp::TrajectoryGenerator gen(p.vehicle, p.environment, p.layout, p.boundary, p.generator);
+  Eigen::Matrix3Xd wp;
+  std::vector<Matrix3d> att;
+  gen.straightLineWaypoints(wp, att);
+  cp::Motion motion;
+  cp::SampledTrajectory traj;
+  gen.generate(wp, att, motion, traj);
+  return traj;
+}
+
 }  // namespace
 
 TEST(WaypointChart, TangentCoordinatesRoundTripAndEveryVectorIsARotation) {
@@ -180,13 +192,7 @@ TEST(Planning, ObstaclesAreNeverMissedBetweenSamples) {
   // control samples at the sweep's conservative speed: the check must still see it.
   cp::PlanningProblem p = reconfiguration(cp::ThrusterLayout::t10());
   const Spheres tiny(cp::Vehicle{}.size, {{Vector3d(0.5, 0.0, 0.0), 0.001}});
-  const cp::TrajectoryGenerator gen(p.vehicle, p.environment, p.layout, p.boundary, p.generator);
-  Eigen::Matrix3Xd wp;
-  std::vector<Matrix3d> att;
-  gen.straightLineWaypoints(wp, att);
-  cp::Motion motion;
-  cp::SampledTrajectory traj;
-  gen.generate(wp, att, motion, traj);
+  const cp::SampledTrajectory traj = straightLine(p);
   // Keep only every 120th sample (60 s apart, none at mid-course): the straight path crosses the
   // obstacle between two of them.
   cp::SampledTrajectory sparse = traj;
@@ -210,13 +216,7 @@ TEST(Planning, ASampleTheScreenFindsInCollisionIsAHitOfTheSweptCheck) {
   // a control step of sweep): the full check must then count a hit, also where the pose is
   // clear of the obstacle by more than the clearance (inside the sweep's band).
   cp::PlanningProblem p = reconfiguration(cp::ThrusterLayout::t10());
-  const cp::TrajectoryGenerator gen(p.vehicle, p.environment, p.layout, p.boundary, p.generator);
-  Eigen::Matrix3Xd wp;
-  std::vector<Matrix3d> att;
-  gen.straightLineWaypoints(wp, att);
-  cp::Motion motion;
-  cp::SampledTrajectory traj;
-  gen.generate(wp, att, motion, traj);
+  const cp::SampledTrajectory traj = straightLine(p);
   double peak = 0.0;
   for (const auto& pt : traj.points)
     peak = std::max(peak, pt.state.v.norm());
