@@ -67,8 +67,9 @@ Commands:
             paper's figures. --seeding overrides the scenario's planner.seeding.
   bench --study [--out DIR] [--placements P] [--iterations I] [--repetitions R]
             [--samples-list N1,N2,...] [--threads N] [--full] [--no-plots]
-            The paper's Fig. 6: cost against iterations and runtime for
-            reconfiguration-acsz, averaged over P random obstacle placements
+            The paper's Fig. 6: cost against iterations and runtime of the
+            optimizer alone (no local descent) for reconfiguration-acsz,
+            averaged over P random obstacle placements
             (seeds 1..P; every obstacle but the servicer moved and turned at
             random near the start-goal line, clear of the start and the goal),
             each N planned for I iterations with planner seeds 1..R. Defaults:

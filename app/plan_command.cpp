@@ -890,8 +890,8 @@ int runStudy(const StudyOptions& o) {
     std::printf(" %d", n);
   }
   std::printf(
-      ", %d iterations each (no KL stop), planner seed(s) 1..%d: %d runs, %u hardware "
-      "threads\n\n",
+      ", %d iterations each (no KL stop, no local descent), planner seed(s) 1..%d: %d runs, %u "
+      "hardware threads\n\n",
       o.iterations, o.repetitions, runs, std::thread::hardware_concurrency());
   std::fflush(stdout);
 
@@ -905,6 +905,7 @@ int runStudy(const StudyOptions& o) {
         s.planner.samples = n;
         s.planner.iterations = o.iterations;
         s.planner.klTolerance = 0.0;  // run every iteration: the study fixes the count
+        s.planner.descentSteps = 0;   // the optimizer's convergence alone (Fig. 6)
         s.planner.seed = static_cast<std::uint64_t>(r);
         if (o.threads)
           s.planner.threads = *o.threads;
