@@ -494,7 +494,7 @@ double GaussianMixture::componentLogPdf(int k, const Eigen::VectorXd& x) const {
   return -0.5 * (y.squaredNorm() + logDets_[k] + static_cast<double>(x.size()) * kLog2Pi);
 }
 
-double GaussianMixture::logPdf(const Eigen::VectorXd& x) const {
+Eigen::VectorXd GaussianMixture::weightedLogTerms(const Eigen::VectorXd& x) const {
   if (empty()) {
     throw InvalidInput("mixture", "is empty");
   }
@@ -505,7 +505,17 @@ double GaussianMixture::logPdf(const Eigen::VectorXd& x) const {
   for (int k = 0; k < components(); ++k) {
     terms[k] = weights_[k] > 0.0 ? std::log(weights_[k]) + componentLogPdf(k, x) : -kInf;
   }
-  return logSumExp(terms);
+  return terms;
+}
+
+double GaussianMixture::logPdf(const Eigen::VectorXd& x) const {
+  return logSumExp(weightedLogTerms(x));
+}
+
+int GaussianMixture::likeliestComponent(const Eigen::VectorXd& x) const {
+  Eigen::Index k = 0;
+  weightedLogTerms(x).maxCoeff(&k);
+  return static_cast<int>(k);
 }
 
 double GaussianMixture::meanLogLikelihood(const Eigen::MatrixXd& data) const {

@@ -63,6 +63,8 @@ class GaussianMixture {
   double componentLogPdf(int k, const Eigen::VectorXd& x) const;
   /// log p(x), by log-sum-exp over the components (no underflow far from the modes).
   double logPdf(const Eigen::VectorXd& x) const;
+  /// The component k with the largest w_k N(x | μ_k, Σ_k) (the lowest index on ties).
+  int likeliestComponent(const Eigen::VectorXd& x) const;
   /// Mean log-likelihood (1/N) Σ_i log p(x_i) of the rows of `data`.
   double meanLogLikelihood(const Eigen::MatrixXd& data) const;
 
@@ -76,6 +78,10 @@ class GaussianMixture {
   std::vector<Eigen::MatrixXd> covariances_;
   std::vector<Eigen::MatrixXd> factors_;
   std::vector<double> logDets_;
+
+  // log w_k + log N(x | μ_k, Σ_k), −∞ for a zero weight; throws on an empty mixture or a
+  // point of the wrong dimension.
+  Eigen::VectorXd weightedLogTerms(const Eigen::VectorXd& x) const;
 };
 
 /// Settings shared by the fitting routines.

@@ -1,8 +1,29 @@
 #include "planner/local_descent.hpp"
 
 #include <cmath>
+#include <string>
+
+#include "planner/errors.hpp"
 
 namespace cubeplan::planner {
+
+void DescentSettings::validate() const {
+  if (maxSteps < 0) {
+    throw InvalidInput("planner.descent_steps",
+                       "expected an integer ≥ 0, found " + std::to_string(maxSteps));
+  }
+  const std::pair<double, const char*> positive[] = {{probe, "descent.probe"},
+                                                     {band, "descent.band"},
+                                                     {buffer, "descent.buffer"},
+                                                     {active, "descent.active"},
+                                                     {shortestStep, "descent.shortest_step"}};
+  for (const auto& [value, field] : positive) {
+    requirePositive(value, field);
+  }
+  if (shortestStep > 1.0) {
+    throw InvalidInput("descent.shortest_step", "must be at most 1 (the unit step)");
+  }
+}
 
 DescentResult descend(DescentEvaluator& ev, const Eigen::VectorXd& start,
                       const Evaluation& startEvaluation, const Eigen::MatrixXd& L,

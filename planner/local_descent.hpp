@@ -35,6 +35,11 @@ struct DescentSettings {
   double buffer = 0.001;  ///< m: the margin a step aims to keep at those minima
   double active = 0.002;  ///< m: minima below this margin must not fall along the direction
   double shortestStep = 1.0 / 32.0;  ///< the line search halves the step down to this
+
+  /// InvalidInput naming "planner.descent_steps" (< 0) or "descent.probe", ".band",
+  /// ".buffer", ".active", ".shortest_step" (each must be positive and finite,
+  /// shortest_step ≤ 1).
+  void validate() const;
 };
 
 struct DescentResult {

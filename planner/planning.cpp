@@ -113,8 +113,9 @@ class WaypointEvaluator final : public SampleEvaluator {
     // setting: 1 run without a plan instead of 4).
     if (problem_.collision) {
       const double clearance = problem_.constraints.clearance;
-      const double aMax =
+      screenSweepAcceleration_ =
           scorer_.sweepAcceleration(coarse.pieces[0]->points.front().state, metrics.peakSpeed);
+      const double aMax = screenSweepAcceleration_;
       const double halfStep = 0.5 * gen_.options().controlStep;
       int hits = 0, tested = 0;
       for (int i = 0; i < coarse.count; ++i) {
@@ -171,6 +172,9 @@ class WaypointEvaluator final : public SampleEvaluator {
   }
 
   const Motion& motion() const { return motion_; }
+  /// The sweep's a_max of the sample screened last (with obstacles): its screened peak
+  /// speed's, as its collision test used it.
+  double screenSweepAcceleration() const { return screenSweepAcceleration_; }
   const PhaseCurves& curves() const { return curves_; }
   const SampledTrajectory& thrustPhase() const { return traj_; }
 
@@ -245,32 +249,23 @@ class WaypointEvaluator final : public SampleEvaluator {
   SampledTrajectory traj_;
   PhaseCurves curves_;
   SampledTrajectory start_, end_;
+  double screenSweepAcceleration_ = 0.0;
 };
 
 // The local descent's view of a waypoint sample (local_descent.hpp): its screen and full
 // evaluation, and as the margin the swept check's test of each control sample of the
 // thrust phase (ConstraintScorer::sampleMargin, half a control step of sweep), with the
-// a_max of the descent's start. The least margin is searched on the screened samples and,
-// between the screened samples next to it, on every control sample (the end slews are
-// left to the full evaluation).
+// a_max its screen used. The least margin is searched on the screened samples and, between
+// the screened samples next to it, on every control sample (the end slews are left to the
+// full evaluation).
 class WaypointDescent final : public DescentEvaluator {
  public:
   WaypointDescent(const PlanningProblem& p, const WaypointChart& chart,
-                  const TrajectoryGenerator& g, const AttitudePhases& phases,
-                  const Eigen::VectorXd& start)
+                  const TrajectoryGenerator& g, const AttitudePhases& phases)
       : problem_(p),
         evaluator_(p, chart, g, phases),
         scorer_(p),
-        halfStep_(0.5 * g.options().controlStep) {
-    if (problem_.collision) {
-      evaluator_.screen(start);
-      double peak = 0.0;
-      for (const TrajectoryPoint& pt : evaluator_.thrustPhase().points) {
-        peak = std::max(peak, pt.state.v.norm());
-      }
-      aMax_ = scorer_.sweepAcceleration(evaluator_.thrustPhase().points.front().state, peak);
-    }
-  }
+        halfStep_(0.5 * g.options().controlStep) {}
 
   Evaluation screen(const Eigen::VectorXd& z) override { return evaluator_.screen(z); }
   Evaluation evaluate(const Eigen::VectorXd& z) override { return evaluator_.evaluate(z); }
@@ -325,14 +320,13 @@ class WaypointDescent final : public DescentEvaluator {
   static constexpr double kMarginCap = 0.1;
 
   double margin(const TrajectoryPoint& p) const {
-    return scorer_.sampleMargin(p, halfStep_, aMax_, kMarginCap);
+    return scorer_.sampleMargin(p, halfStep_, evaluator_.screenSweepAcceleration(), kMarginCap);
   }
 
   const PlanningProblem& problem_;
   WaypointEvaluator evaluator_;
   ConstraintScorer scorer_;
   double halfStep_;
-  double aMax_ = 0.0;
   std::vector<double> coarse_, times_, values_;
 };
 
@@ -900,16 +894,9 @@ Plan plan(const PlanningProblem& problem, const CrossEntropyOptimizer::Observer&
     // (docs/engine.md, "Local descent").
     if (bestZ.size() > 0 && result.best.feasible() && problem.descent.maxSteps > 0 &&
         !stop.stop_requested()) {
-      int nearest = 0;
-      for (int k = 1; k < result.mixture.components(); ++k) {
-        if (std::log(result.mixture.weight(k)) + result.mixture.componentLogPdf(k, bestZ) >
-            std::log(result.mixture.weight(nearest)) +
-                result.mixture.componentLogPdf(nearest, bestZ)) {
-          nearest = k;
-        }
-      }
+      const int nearest = result.mixture.likeliestComponent(bestZ);
       const auto descentStarted = std::chrono::steady_clock::now();
-      WaypointDescent descent(problem, chart, *gen, *phases, bestZ);
+      WaypointDescent descent(problem, chart, *gen, *phases);
       const DescentResult d =
           descend(descent, bestZ, result.best, result.mixture.choleskyFactor(nearest),
                   problem.descent, stop);

@@ -79,10 +79,7 @@ void PlanningProblem::validate() const {
   constraints.validate();
   optimizer.validate();
   seeding.validate();
-  if (descent.maxSteps < 0) {
-    throw InvalidInput("planner.descent_steps",
-                       "must not be negative, got " + std::to_string(descent.maxSteps));
-  }
+  descent.validate();
   if (seeding.method != SeedingMethod::None &&
       (planar || layout.mode() == ActuationMode::Underactuated)) {
     throw InvalidInput("planner.seeding",

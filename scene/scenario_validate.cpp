@@ -199,10 +199,13 @@ void checkPlanner(Checker& k, const PlannerSpec& p) {
         seed.validate();
       },
       "", {});
-  if (p.descentSteps < 0) {
-    k.add("planner.descent_steps",
-          "expected an integer ≥ 0, found " + std::to_string(p.descentSteps));
-  }
+  k.engine(
+      [&] {
+        planner::DescentSettings descent;
+        descent.maxSteps = p.descentSteps;
+        descent.validate();
+      },
+      "", {});
 }
 
 // Planar mode: the obstacles must have a footprint, start and goal must lie on the table,

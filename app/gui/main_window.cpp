@@ -708,13 +708,12 @@ void MainWindow::planFinished(std::shared_ptr<const widgets::PlanResult> result)
   updateActions();
   const planner::Metrics& m = p.metrics;
   QString what;
-  if (p.status == planner::PlanStatus::Planned && p.descentSteps > 0) {
-    what = tr("Planned after %n iteration(s) and a local descent from cost %1, every constraint "
-              "holds",
-              nullptr, n)
-               .arg(p.descentCostBefore, 0, 'g', 5);
-  } else if (p.status == planner::PlanStatus::Planned) {
-    what = tr("Planned after %n iteration(s), every constraint holds", nullptr, n);
+  if (p.status == planner::PlanStatus::Planned) {
+    what = tr("Planned after %n iteration(s)", nullptr, n) +
+           (p.descentSteps > 0
+                ? tr(" and a local descent from cost %1").arg(p.descentCostBefore, 0, 'g', 5)
+                : QString()) +
+           tr(", every constraint holds");
   } else if (result->feasible()) {
     what = tr("Stopped after %n iteration(s): the best plan so far meets every constraint", nullptr,
               n);

@@ -114,6 +114,22 @@ TEST(MixtureDensity, SingleGaussianMatchesClosedFormAndMixtureIsStableFarAway) {
   EXPECT_NEAR(m.meanLogLikelihood(x.transpose()), m.logPdf(x), 1e-12);
 }
 
+TEST(MixtureDensity, LikeliestComponentWeighsTheDensities) {
+  // Two unit Gaussians at 0 and 4 on a line: the midpoint 2 goes to the heavier one, a
+  // point by either mean to that mean's component, and a zero weight never wins.
+  const planner::GaussianMixture g({0.3, 0.7},
+                                   {VectorXd::Constant(1, 0.0), VectorXd::Constant(1, 4.0)},
+                                   {MatrixXd::Identity(1, 1), MatrixXd::Identity(1, 1)});
+  EXPECT_EQ(g.likeliestComponent(VectorXd::Constant(1, 2.0)), 1);
+  EXPECT_EQ(g.likeliestComponent(VectorXd::Constant(1, 0.1)), 0);
+  EXPECT_EQ(g.likeliestComponent(VectorXd::Constant(1, 3.9)), 1);
+  const planner::GaussianMixture z({0.0, 1.0},
+                                   {VectorXd::Constant(1, 0.0), VectorXd::Constant(1, 4.0)},
+                                   {MatrixXd::Identity(1, 1), MatrixXd::Identity(1, 1)});
+  EXPECT_EQ(z.likeliestComponent(VectorXd::Constant(1, 0.0)), 1);
+  EXPECT_THROW(g.likeliestComponent(VectorXd::Zero(2)), planner::InvalidInput);
+}
+
 TEST(MixtureSampling, SampleMomentsMatchTheMixture) {
   const GaussianMixture m = threeClusters();
   const MatrixXd X = drawRows(m, 60000, 3);

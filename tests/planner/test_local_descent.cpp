@@ -3,8 +3,10 @@
 #include <cmath>
 #include <limits>
 #include <stop_token>
+#include <string>
 #include <vector>
 
+#include "planner/errors.hpp"
 #include "planner/local_descent.hpp"
 
 namespace cp = cubeplan::planner;
@@ -147,6 +149,27 @@ TEST(LocalDescent, NothingToDoReturnsTheStart) {
   r = cp::descend(toy, kStart, bad, Eigen::Matrix2d::Identity(), s);
   EXPECT_EQ(r.z, kStart);
   EXPECT_FALSE(r.best.feasible());
+}
+
+TEST(LocalDescent, SettingsAreValidatedNamingTheField) {
+  EXPECT_NO_THROW(cp::DescentSettings{}.validate());
+  auto rejects = [](auto change, const std::string& field) {
+    cp::DescentSettings s;
+    change(s);
+    try {
+      s.validate();
+      ADD_FAILURE() << field << ": no error";
+    } catch (const cp::InvalidInput& e) {
+      EXPECT_EQ(e.field(), field);
+    }
+  };
+  rejects([](cp::DescentSettings& s) { s.maxSteps = -1; }, "planner.descent_steps");
+  rejects([](cp::DescentSettings& s) { s.probe = 0.0; }, "descent.probe");
+  rejects([](cp::DescentSettings& s) { s.band = std::nan(""); }, "descent.band");
+  rejects([](cp::DescentSettings& s) { s.buffer = -1e-3; }, "descent.buffer");
+  rejects([](cp::DescentSettings& s) { s.active = std::numeric_limits<double>::infinity(); },
+          "descent.active");
+  rejects([](cp::DescentSettings& s) { s.shortestStep = 2.0; }, "descent.shortest_step");
 }
 
 TEST(LocalDescent, Deterministic) {
